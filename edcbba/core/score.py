@@ -1,0 +1,142 @@
+"""The default score: time-discounted reward, bid = marginal gain with best insertion.
+
+For agent i at ``a_i`` with speed ``v_i`` and a path p = (j_1..j_n), arrival times are
+``t_1 = |a_i - x_j1| / v_i`` and ``t_k = t_{k-1} + d_{j_{k-1}} + |x_{j_{k-1}} - x_{j_k}| / v_i``;
+the path's score is ``S_i(p) = sum_k c_{j_k} exp(-discount * t_k)``. The bid on a task j not
+in the path is Eq. 5 of the ED-CBBA paper: ``max_n S_i(p (+)_n j) - S_i(p)``.
+
+Inserting j at position q changes nothing before q, gives j its own arrival time, and
+delays every later task by the same detour ``delta``; so the gain of every task at every
+position is ``c_j exp(-l t_j) + (exp(-l delta) - 1) * S_after(q)``, one numpy expression
+per position over all tasks at once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class World:
+    """A task-allocation instance: who starts where, what is worth what.
+
+    Attributes:
+        agent_positions_m: (N_a, 2) start positions.
+        agent_speeds_mps: (N_a,) speeds.
+        task_positions_m: (N_t, 2) task positions.
+        task_values: (N_t,) reward c_j of each task.
+        task_durations_s: (N_t,) time spent at each task.
+        discount_per_s: the reward's discount rate (1/s).
+    """
+
+    agent_positions_m: np.ndarray
+    agent_speeds_mps: np.ndarray
+    task_positions_m: np.ndarray
+    task_values: np.ndarray
+    task_durations_s: np.ndarray
+    discount_per_s: float
+
+    @property
+    def n_agents(self) -> int:
+        """N_a."""
+        return int(self.agent_positions_m.shape[0])
+
+    @property
+    def n_tasks(self) -> int:
+        """N_t."""
+        return int(self.task_positions_m.shape[0])
+
+
+class TimeDiscountedReward:
+    """The default score of DESIGN.md, with distances precomputed once per world."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        tasks = world.task_positions_m
+        self._agent_task_m = np.linalg.norm(
+            world.agent_positions_m[:, None, :] - tasks[None, :, :], axis=-1
+        )
+        self._task_task_m = np.linalg.norm(tasks[:, None, :] - tasks[None, :, :], axis=-1)
+        self._values = np.asarray(world.task_values, dtype=np.float64)
+        self._durations = np.asarray(world.task_durations_s, dtype=np.float64)
+        self._discount = float(world.discount_per_s)
+
+    def arrival_times_s(self, agent: int, path: Sequence[int]) -> np.ndarray:
+        """Arrival time at each task of ``path``, in path order."""
+        speed = float(self.world.agent_speeds_mps[agent])
+        times = np.empty(len(path))
+        clock = 0.0
+        previous = None
+        for k, task in enumerate(path):
+            leg = (
+                self._agent_task_m[agent, task]
+                if previous is None
+                else self._task_task_m[previous, task]
+            )
+            clock += leg / speed
+            times[k] = clock
+            clock += self._durations[task]
+            previous = task
+        return times
+
+    def path_score(self, agent: int, path: Sequence[int]) -> float:
+        """S_i(p): the sum of discounted rewards along the path."""
+        if not path:
+            return 0.0
+        times = self.arrival_times_s(agent, path)
+        return float(np.sum(self._values[list(path)] * np.exp(-self._discount * times)))
+
+    def path_length_m(self, agent: int, path: Sequence[int]) -> float:
+        """Distance travelled from the start through every task of ``path``."""
+        if not path:
+            return 0.0
+        legs = [self._agent_task_m[agent, path[0]]]
+        legs.extend(self._task_task_m[a, b] for a, b in zip(path[:-1], path[1:], strict=True))
+        return float(sum(legs))
+
+    def marginal_gains(self, agent: int, path: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+        """Bid of ``agent`` on every task given its path (Eq. 5), and where it would go.
+
+        Returns:
+            ``(gains, positions)``: arrays of length N_t. ``positions[j]`` is the best
+            insertion index into ``path`` (the first one on ties). Tasks already on the
+            path get gain 0.
+        """
+        speed = float(self.world.agent_speeds_mps[agent])
+        lam = self._discount
+        n = len(path)
+        if n == 0:
+            gains = self._values * np.exp(-lam * self._agent_task_m[agent] / speed)
+            return gains, np.zeros(gains.shape[0], dtype=np.int64)
+
+        times = self.arrival_times_s(agent, path)
+        rewards = self._values[list(path)] * np.exp(-lam * times)
+        # after[q] = score of the tasks that come after insertion point q.
+        after = np.concatenate([np.cumsum(rewards[::-1])[::-1], [0.0]])
+        gains = np.empty((n + 1, self._values.shape[0]))
+        for q in range(n + 1):
+            if q == 0:
+                depart_s = 0.0
+                to_task_m = self._agent_task_m[agent]
+            else:
+                prev = path[q - 1]
+                depart_s = times[q - 1] + self._durations[prev]
+                to_task_m = self._task_task_m[prev]
+            arrive_s = depart_s + to_task_m / speed
+            gain = self._values * np.exp(-lam * arrive_s)
+            if q < n:
+                nxt = path[q]
+                old_leg_m = (
+                    self._agent_task_m[agent, nxt] if q == 0 else self._task_task_m[path[q - 1], nxt]
+                )
+                delta_s = (to_task_m + self._task_task_m[:, nxt] - old_leg_m) / speed
+                delta_s = delta_s + self._durations
+                gain = gain + (np.exp(-lam * delta_s) - 1.0) * after[q]
+            gains[q] = gain
+        positions = np.argmax(gains, axis=0)
+        best = gains[positions, np.arange(gains.shape[1])]
+        best[list(path)] = 0.0
+        return best, positions

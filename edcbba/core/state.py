@@ -1,0 +1,52 @@
+"""An agent's local view: winning bids, winners, timestamps, bundle and path."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Named sentinel for "no agent holds this task" in a ``winners`` array.
+NO_WINNER: int = -1
+
+
+@dataclass
+class AgentState:
+    """Everything one agent knows and has decided (y, z, s, b, p of the papers).
+
+    Attributes:
+        index: the agent's id, 0..N_a-1.
+        winning_bids: y_i, float array of length N_t.
+        winners: z_i, int array of length N_t, ``NO_WINNER`` where none.
+        timestamps: s_i, float array of length N_a.
+        bundle: b_i, task ids in the order they were added.
+        path: p_i, the same task ids in visiting order.
+    """
+
+    index: int
+    winning_bids: np.ndarray
+    winners: np.ndarray
+    timestamps: np.ndarray
+    bundle: list[int] = field(default_factory=list)
+    path: list[int] = field(default_factory=list)
+
+    @classmethod
+    def initial(cls, index: int, n_agents: int, n_tasks: int) -> AgentState:
+        """An agent that knows nothing: no bids, no winners, never heard from anyone."""
+        return cls(
+            index=index,
+            winning_bids=np.zeros(n_tasks, dtype=np.float64),
+            winners=np.full(n_tasks, NO_WINNER, dtype=np.int64),
+            timestamps=np.zeros(n_agents, dtype=np.float64),
+        )
+
+    def copy(self) -> AgentState:
+        """A deep copy (arrays and lists are not shared)."""
+        return AgentState(
+            self.index,
+            self.winning_bids.copy(),
+            self.winners.copy(),
+            self.timestamps.copy(),
+            list(self.bundle),
+            list(self.path),
+        )

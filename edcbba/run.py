@@ -1,0 +1,229 @@
+"""One run: build the world, the medium, the agents and the monitor; simulate; measure.
+
+``run_one`` has no I/O. It returns plain rows for the results store.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import networkx as nx
+import numpy as np
+import simpy
+
+from edcbba.core.convergence import allocation_conflicts, disagreements
+from edcbba.core.policy import get_policy
+from edcbba.core.score import TimeDiscountedReward, World
+from edcbba.core.state import NO_WINNER, AgentState
+from edcbba.messages import state_message_bytes
+from edcbba.scenario import ChannelSettings, Scenario
+from edcbba.sync import SyncMonitor, sync_agent
+from edcbba.world import make_world
+from netsim import ChannelConfig, LossConfig, Medium
+
+#: Purposes of the random streams of a replicate, in spawn order. New ones go at the end.
+STREAMS = ("agents", "tasks", "channel", "algorithm")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Everything that determines one run.
+
+    Attributes:
+        scenario: the scenario with this run's sweep values applied (no sweep left).
+        replicate: replicate index; selects the random streams.
+        swept: the sweep values of this run, dotted key -> value.
+        index: position in the batch, for ordering.
+    """
+
+    scenario: Scenario
+    replicate: int
+    swept: tuple[tuple[str, Any], ...] = ()
+    index: int = 0
+
+    @property
+    def run_id(self) -> str:
+        """A stable hash of every parameter of the run and its replicate."""
+        data = self.scenario.model_dump(mode="json", exclude={"name", "replicates", "sweep"})
+        text = json.dumps({"run": data, "replicate": self.replicate}, sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@dataclass
+class RunResult:
+    """The rows one run contributes to each results table."""
+
+    run: dict[str, Any]
+    assignments: list[dict[str, Any]] = field(default_factory=list)
+    world: list[dict[str, Any]] = field(default_factory=list)
+    rounds: list[dict[str, Any]] = field(default_factory=list)
+
+
+def replicate_streams(seed: int, replicate: int) -> dict[str, np.random.Generator]:
+    """One generator per purpose for a replicate, the same whatever else is swept."""
+    root = np.random.SeedSequence(seed, spawn_key=(replicate,))
+    return {
+        name: np.random.default_rng(child)
+        for name, child in zip(STREAMS, root.spawn(len(STREAMS)), strict=True)
+    }
+
+
+def channel_config(cfg: ChannelSettings) -> ChannelConfig:
+    """The medium's own configuration from the scenario's channel section."""
+    loss = cfg.loss
+    return ChannelConfig(
+        range_m=cfg.range_m,
+        bitrate_bps=cfg.bitrate_bps,
+        preamble_s=cfg.preamble_s,
+        propagation_speed_mps=cfg.propagation_speed_mps,
+        loss=LossConfig(
+            model=loss.model,
+            p=loss.p,
+            p_good_to_bad=loss.p_good_to_bad,
+            p_bad_to_good=loss.p_bad_to_good,
+            loss_good=loss.loss_good,
+            loss_bad=loss.loss_bad,
+        ),
+    )
+
+
+def _diameter(graph: nx.Graph) -> int | None:
+    if graph.number_of_nodes() == 0 or not nx.is_connected(graph):
+        return None
+    return int(nx.diameter(graph))
+
+
+def simulate(spec: RunSpec) -> tuple[World, list[AgentState], SyncMonitor, Medium, int]:
+    """Run the simulation of ``spec`` and return its final state (for tests and tools)."""
+    sc = spec.scenario
+    algo = sc.algorithm
+    streams = replicate_streams(sc.seed, spec.replicate)
+    world = make_world(sc.world, algo.discount_per_s, streams["agents"], streams["tasks"])
+    env = simpy.Environment()
+    medium = Medium(env, channel_config(sc.channel), world.agent_positions_m, streams["channel"])
+    score = TimeDiscountedReward(world)
+    states = [AgentState.initial(i, world.n_agents, world.n_tasks) for i in range(world.n_agents)]
+    monitor = SyncMonitor(
+        env,
+        states,
+        termination=algo.termination,
+        quiet_rounds=algo.quiet_rounds or world.n_agents,
+        max_rounds=algo.max_rounds,
+        fixed_rounds=algo.rounds,
+    )
+    policy = get_policy(algo.protocol)
+    message_bytes = state_message_bytes(world.n_tasks, world.n_agents)
+    for state in states:
+        env.process(
+            sync_agent(
+                env,
+                state,
+                medium.radio(state.index),
+                score,
+                policy,
+                algo.bundle_size,
+                algo.round_s,
+                message_bytes,
+                monitor,
+            )
+        )
+    env.run(until=monitor.done)
+    return world, states, monitor, medium, message_bytes
+
+
+def run_one(spec: RunSpec) -> RunResult:
+    """Simulate one run and measure it: the DESIGN.md results columns."""
+    started = time.perf_counter()
+    sc = spec.scenario
+    world, states, monitor, medium, message_bytes = simulate(spec)
+    score = TimeDiscountedReward(world)
+    run_id = spec.run_id
+    diameter = _diameter(medium.graph())
+    n_min = min(world.n_tasks, sc.algorithm.bundle_size * world.n_agents)
+    converged = monitor.convergence_round is not None
+    broadcasts_total = sum(entry.broadcasts for entry in monitor.log)
+    broadcasts = monitor.broadcasts_to_convergence if converged else broadcasts_total
+    net = medium.counts()
+
+    assignments = []
+    for state in states:
+        for order, task in enumerate(state.path):
+            assignments.append(
+                {
+                    "run_id": run_id,
+                    "agent": state.index,
+                    "order": order,
+                    "task": int(task),
+                    "bid": float(state.winning_bids[task]),
+                }
+            )
+    held = {row["task"] for row in assignments}
+    row: dict[str, Any] = {
+        "run_id": run_id,
+        "scenario": sc.name,
+        "replicate": spec.replicate,
+        "seed": sc.seed,
+        "protocol": sc.algorithm.protocol,
+        "mode": sc.algorithm.mode,
+        "n_agents": world.n_agents,
+        "n_tasks": world.n_tasks,
+        "bundle_size": sc.algorithm.bundle_size,
+        "range_m": sc.channel.range_m,
+        "bitrate_bps": sc.channel.bitrate_bps,
+        "loss_model": sc.channel.loss.model,
+        "loss_p": sc.channel.loss.p,
+    }
+    row.update({key: value for key, value in spec.swept})
+    row.update(
+        {
+            "converged": converged,
+            "convergence_round": monitor.convergence_round,
+            "convergence_time_s": (
+                monitor.convergence_round * sc.algorithm.round_s if converged else None
+            ),
+            "rounds": monitor.rounds,
+            "broadcasts": broadcasts,
+            "broadcasts_total": broadcasts_total,
+            "messages_full": broadcasts_total,
+            "message_bytes": message_bytes,
+            "bytes_sent": broadcasts * message_bytes,
+            "bytes_sent_total": int(net["bytes_sent"]),
+            "receptions": int(net["receptions"]),
+            "drops_range": int(net["drops_range"]),
+            "drops_loss": int(net["drops_loss"]),
+            "airtime_s": float(net["airtime_s"]),
+            "total_score": float(sum(score.path_score(s.index, s.path) for s in states)),
+            "total_distance_m": float(sum(score.path_length_m(s.index, s.path) for s in states)),
+            "assigned_tasks": len(held),
+            "n_min": n_min,
+            "conflicts": allocation_conflicts(states),
+            "disagreements": disagreements(states),
+            "unassigned_claims": int(
+                sum(np.count_nonzero(s.winners == NO_WINNER) for s in states)
+            ),
+            "diameter": diameter,
+            "round_bound": n_min * diameter if diameter is not None else None,
+            "wall_time_s": time.perf_counter() - started,
+        }
+    )
+    world_rows = [
+        {"run_id": run_id, "kind": "agent", "id": i, "x": float(x), "y": float(y)}
+        for i, (x, y) in enumerate(world.agent_positions_m)
+    ] + [
+        {"run_id": run_id, "kind": "task", "id": j, "x": float(x), "y": float(y)}
+        for j, (x, y) in enumerate(world.task_positions_m)
+    ]
+    round_rows = [
+        {
+            "run_id": run_id,
+            "round": r,
+            "broadcasts": entry.broadcasts,
+            "changed_agents": entry.changed_agents,
+        }
+        for r, entry in enumerate(monitor.log)
+    ]
+    return RunResult(row, assignments, world_rows, round_rows)

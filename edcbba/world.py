@@ -1,0 +1,73 @@
+"""Placing agents and tasks: the paper's chained layout, uniform, or explicit."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from edcbba.core.score import World
+from edcbba.scenario import AgentsConfig, TasksConfig, WorldConfig
+
+
+def chained_positions(
+    count: int, area_m: tuple[float, float], link_range_m: float, rng: np.random.Generator
+) -> np.ndarray:
+    """The ED-CBBA paper's layout: each agent within ``link_range_m`` of an earlier one.
+
+    The first agent is uniform in the area; each next one picks an earlier agent
+    uniformly and lands uniformly in the disk of radius ``link_range_m`` around it
+    (redrawn if it falls outside the area), so the unit-disk graph is connected.
+    """
+    width, height = area_m
+    points = np.empty((count, 2))
+    points[0] = rng.uniform((0.0, 0.0), (width, height))
+    for n in range(1, count):
+        while True:
+            parent = points[rng.integers(n)]
+            radius = link_range_m * np.sqrt(rng.random())
+            angle = rng.uniform(0.0, 2.0 * np.pi)
+            candidate = parent + radius * np.array([np.cos(angle), np.sin(angle)])
+            if 0.0 <= candidate[0] <= width and 0.0 <= candidate[1] <= height:
+                # Strictly inside the link range, so float rounding cannot cut the chain.
+                if np.linalg.norm(candidate - parent) < link_range_m:
+                    points[n] = candidate
+                    break
+    return points
+
+
+def agent_positions(
+    cfg: AgentsConfig, area_m: tuple[float, float], rng: np.random.Generator
+) -> np.ndarray:
+    """Start positions of the agents, (N_a, 2)."""
+    if cfg.placement == "explicit":
+        return np.asarray(cfg.positions, dtype=np.float64)
+    if cfg.placement == "uniform":
+        return rng.uniform((0.0, 0.0), area_m, size=(cfg.count, 2))
+    return chained_positions(cfg.count, area_m, cfg.link_range_m, rng)
+
+
+def task_positions(
+    cfg: TasksConfig, area_m: tuple[float, float], rng: np.random.Generator
+) -> np.ndarray:
+    """Positions of the tasks, (N_t, 2)."""
+    if cfg.placement == "explicit":
+        return np.asarray(cfg.positions, dtype=np.float64)
+    return rng.uniform((0.0, 0.0), area_m, size=(cfg.count, 2))
+
+
+def make_world(
+    cfg: WorldConfig,
+    discount_per_s: float,
+    agent_rng: np.random.Generator,
+    task_rng: np.random.Generator,
+) -> World:
+    """The instance for one run."""
+    agents = agent_positions(cfg.agents, cfg.area_m, agent_rng)
+    tasks = task_positions(cfg.tasks, cfg.area_m, task_rng)
+    return World(
+        agent_positions_m=agents,
+        agent_speeds_mps=np.full(cfg.agents.count, cfg.agents.speed_mps),
+        task_positions_m=tasks,
+        task_values=np.full(cfg.tasks.count, cfg.tasks.value),
+        task_durations_s=np.full(cfg.tasks.count, cfg.tasks.duration_s),
+        discount_per_s=discount_per_s,
+    )
