@@ -110,6 +110,12 @@ def apply_message(
         True if any winning bid or winner changed (by the table or by the release).
     """
     i, k = state.index, sender
+    if np.array_equal(winners_k, state.winners) and np.array_equal(bids_k, state.winning_bids):
+        # Every row the table reaches with equal (y, z) leaves or updates to the same
+        # values, so only the timestamps move: the common case once agents agree.
+        _merge_timestamps(state, k, stamps_k, received_s)
+        # Release still runs, as after any message; it finds nothing in a consistent state.
+        return release_outbid(state)
     actions = decide(
         i, k, state.winning_bids, state.winners, state.timestamps, bids_k, winners_k, stamps_k
     )
@@ -121,12 +127,17 @@ def apply_message(
     state.winning_bids[reset] = 0.0
     state.winners[reset] = NO_WINNER
     # After the table, never before it.
-    own = state.timestamps[i]
-    np.maximum(state.timestamps, stamps_k, out=state.timestamps)
-    state.timestamps[i] = own
-    state.timestamps[k] = received_s
+    _merge_timestamps(state, k, stamps_k, received_s)
     release_outbid(state)
     return not (
         np.array_equal(state.winning_bids, bids_before)
         and np.array_equal(state.winners, winners_before)
     )
+
+
+def _merge_timestamps(state: AgentState, sender: int, stamps_k: np.ndarray, received_s: float) -> None:
+    """s_ik = time of reception; s_in = max(s_in, s_kn) for every other n."""
+    own = state.timestamps[state.index]
+    np.maximum(state.timestamps, stamps_k, out=state.timestamps)
+    state.timestamps[state.index] = own
+    state.timestamps[sender] = received_s

@@ -1,0 +1,31 @@
+"""CBBA and ED-CBBA agents on a simulated radio network: scenarios, runs, results.
+
+The pure algorithm is in :mod:`edcbba.core`; this package adds the SimPy glue, the
+scenario schema, experiment running, the results store and the command line. Its
+exports load on first use, so that importing :mod:`edcbba.core` alone stays pure.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "RunResult": "edcbba.run",
+    "RunSpec": "edcbba.run",
+    "run_one": "edcbba.run",
+    "Scenario": "edcbba.scenario",
+    "ScenarioError": "edcbba.scenario",
+    "load_scenario": "edcbba.scenario",
+    "parse_scenario": "edcbba.scenario",
+    "expand": "edcbba.experiment",
+    "run_batch": "edcbba.experiment",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'edcbba' has no attribute {name!r}")

@@ -1,0 +1,3 @@
+from edcbba.cli import main
+
+main()

@@ -1,0 +1,84 @@
+"""The scenario schema: defaults, sweeps, and errors that name the key and value."""
+
+from __future__ import annotations
+
+import pytest
+
+from edcbba.experiment import expand
+from edcbba.scenario import ScenarioError, parse_scenario
+
+ISSUE_EXAMPLE = """
+name: quick
+seed: 1
+replicates: 20
+world:
+  area_m: [100, 100]
+  agents: {count: 10, placement: chained, link_range_m: 10, speed_mps: 1.0}
+  tasks:  {count: 20, placement: uniform, value: 100, duration_s: 0}
+algorithm: {protocol: ed-cbba, mode: sync, bundle_size: 2, discount_per_s: 0.01, round_s: 1.0,
+            max_rounds: 500}
+channel: {range_m: 10, bitrate_bps: 250000, loss: {model: bernoulli, p: 0.1}}
+sweep:
+  world.agents.count: [5, 10, 20]
+  algorithm.protocol: [cbba, ed-cbba]
+"""
+
+
+def test_issue_example_expands_to_product_times_replicates():
+    sc = parse_scenario(ISSUE_EXAMPLE)
+    specs = expand(sc)
+    assert len(specs) == 3 * 2 * 20
+    counts = {dict(s.swept)["world.agents.count"] for s in specs}
+    assert counts == {5, 10, 20}
+    first = specs[0].scenario
+    assert first.world.agents.count == 5 and first.algorithm.protocol == "cbba"
+    assert first.sweep == {}
+    assert len({s.run_id for s in specs}) == len(specs)
+
+
+def test_run_id_is_stable_and_ignores_the_name():
+    a = expand(parse_scenario(ISSUE_EXAMPLE))[7].run_id
+    b = expand(parse_scenario(ISSUE_EXAMPLE.replace("name: quick", "name: other")))[7].run_id
+    assert a == b
+
+
+@pytest.mark.parametrize(
+    ("text", "names"),
+    [
+        ("world: {agents: {count: -3}}", ["world.agents.count", "-3", "greater than 0"]),
+        ("world: {agents: {count: ten}}", ["world.agents.count", "'ten'", "integer"]),
+        ("algorithm: {bundle_size: 0}", ["algorithm.bundle_size", "0", "greater than 0"]),
+        ("channel: {loss: {model: bernoulli, p: 1.0}}", ["channel.loss.p", "1.0", "less than 1"]),
+        ("channel: {loss: {model: bernoulli, p: -0.1}}", ["channel.loss.p", "-0.1"]),
+        ("channel: {loss: {model: fancy}}", ["channel.loss.model", "fancy", "bernoulli"]),
+        ("algorithm: {protocol: acbba}", ["algorithm.protocol", "acbba", "cbba, ed-cbba"]),
+        ("wrld: {}", ["wrld", "unknown key"]),
+        ("world: {agents: {cuont: 3}}", ["world.agents.cuont", "unknown key"]),
+        ("sweep: {world.agents.cuont: [1]}", ["world.agents.cuont", "count"]),
+        ("sweep: {world.agents.count: []}", ["world.agents.count", "empty"]),
+        ("sweep: {world.agents.count: [3, 0]}", ["world.agents.count", "0"]),
+        ("sweep: {seed: [1, 2]}", ["seed", "cannot be swept"]),
+        (
+            "world: {agents: {count: 2, placement: explicit, positions: [[1, 1]]}}",
+            ["world.agents.positions", "1 points", "count is 2"],
+        ),
+        (
+            "world: {tasks: {count: 1, placement: explicit, positions: [[500, 1]]}}",
+            ["world.tasks.positions[0]", "outside"],
+        ),
+        ("- a\n- b", ["mapping"]),
+        ("world: {agents: [unclosed", ["YAML"]),
+    ],
+)
+def test_bad_input_names_key_value_and_what_is_allowed(text, names):
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(text)
+    for fragment in names:
+        assert fragment in str(err.value)
+
+
+def test_explicit_positions_are_used():
+    sc = parse_scenario(
+        "world: {agents: {count: 2, placement: explicit, positions: [[1, 1], [5, 5]]}}"
+    )
+    assert sc.world.agents.positions == [(1.0, 1.0), (5.0, 5.0)]
