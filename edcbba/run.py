@@ -18,10 +18,10 @@ import simpy
 from edcbba.core.convergence import allocation_conflicts, disagreements
 from edcbba.core.policy import get_policy
 from edcbba.core.score import TimeDiscountedReward, World
-from edcbba.core.state import NO_WINNER, AgentState
+from edcbba.core.state import NO_WINNER, AgentState, TeamState
 from edcbba.messages import state_message_bytes
 from edcbba.scenario import ChannelSettings, Scenario
-from edcbba.sync import SyncMonitor, sync_agent
+from edcbba.sync import SyncMonitor, sync_team
 from edcbba.world import make_world
 from netsim import ChannelConfig, LossConfig, Medium
 
@@ -106,33 +106,25 @@ def simulate(spec: RunSpec) -> tuple[World, list[AgentState], SyncMonitor, Mediu
     env = simpy.Environment()
     medium = Medium(env, channel_config(sc.channel), world.agent_positions_m, streams["channel"])
     score = TimeDiscountedReward(world)
-    states = [AgentState.initial(i, world.n_agents, world.n_tasks) for i in range(world.n_agents)]
+    team = TeamState.initial(world.n_agents, world.n_tasks)
     monitor = SyncMonitor(
-        env,
-        states,
+        team,
         termination=algo.termination,
         quiet_rounds=algo.quiet_rounds or world.n_agents,
         max_rounds=algo.max_rounds,
         fixed_rounds=algo.rounds,
     )
-    policy = get_policy(algo.protocol)
+    policies = [get_policy(algo.protocol) for _ in range(world.n_agents)]
     message_bytes = state_message_bytes(world.n_tasks, world.n_agents)
-    for state in states:
-        env.process(
-            sync_agent(
-                env,
-                state,
-                medium.radio(state.index),
-                score,
-                policy,
-                algo.bundle_size,
-                algo.round_s,
-                message_bytes,
-                monitor,
-            )
+    radios = [medium.radio(i) for i in range(world.n_agents)]
+    process = env.process(
+        sync_team(
+            env, team, radios, score, policies, algo.bundle_size, algo.round_s, message_bytes,
+            monitor,
         )
-    env.run(until=monitor.done)
-    return world, states, monitor, medium, message_bytes
+    )
+    env.run(until=process)
+    return world, team.agents, monitor, medium, message_bytes
 
 
 def run_one(spec: RunSpec) -> RunResult:

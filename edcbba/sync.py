@@ -1,26 +1,32 @@
-"""Synchronous mode: lock-step rounds of bundle building, sending and consensus, on SimPy.
+"""Synchronous mode: lock-step rounds of consensus, bundle building and sending, on SimPy.
 
-At the start of round r every agent applies the messages that reached it during round
-r-1 (in sender order), releases what it was outbid on, rebuilds its bundle and reports
-to the monitor. Once all have reported, the monitor checks the oracle and the
-termination rule; then each agent asks its send policy whether to broadcast. A message
-that arrives after its round has ended waits for the next round.
+At the start of round r every agent applies the messages that reached it during the
+rounds before (in sender order), releases what it was outbid on, and rebuilds its
+bundle; the monitor then checks the oracle and the termination rule; then each agent
+asks its send policy whether to broadcast, and the medium carries the frames. A message
+that arrives after its round has ended is applied at the start of the next round.
+
+In lock-step every agent wakes at the same instants and waits for the same barrier, so
+one process drives the round for the whole team: the consensus phase is batched over
+receivers (each receiver's messages stay sequential, in sender order), which is the
+same computation as one process per agent, without the barrier's events.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import simpy
 
-from edcbba.core.bundle import build_bundle
-from edcbba.core.consensus import apply_message
-from edcbba.core.convergence import is_converged
+from edcbba.core.bundle import build_bundle, release_outbid
+from edcbba.core.consensus import apply_messages_batch
+from edcbba.core.convergence import team_converged
 from edcbba.core.policy import SendPolicy
 from edcbba.core.score import TimeDiscountedReward
-from edcbba.core.state import AgentState
-from netsim import Radio
+from edcbba.core.state import TeamState
+from netsim import Delivery, Radio
 
 
 @dataclass
@@ -38,11 +44,10 @@ class SyncMonitor:
     Attributes:
         convergence_round: the first round whose start state satisfies the oracle.
         broadcasts_to_convergence: broadcasts sent in the rounds before it.
-        rounds: rounds started when the run ended.
+        rounds: the round at whose start the run ended.
     """
 
-    env: simpy.Environment
-    states: list[AgentState]
+    team: TeamState
     termination: str
     quiet_rounds: int
     max_rounds: int
@@ -50,92 +55,100 @@ class SyncMonitor:
     convergence_round: int | None = None
     broadcasts_to_convergence: int | None = None
     rounds: int = 0
-    stopped: bool = False
     log: list[RoundLog] = field(default_factory=list)
-    done: simpy.Event = field(init=False)
     _quiet: int = 0
-    _reports: int = 0
-    _changed: int = 0
-    _gate: simpy.Event = field(init=False)
 
-    def __post_init__(self) -> None:
-        self.done = self.env.event()
-        self._gate = self.env.event()
-
-    def report(self, changed: bool) -> simpy.Event:
-        """An agent has finished its round's consensus and bundle; wait for the others.
-
-        Returns:
-            An event whose value is True if the run stops now (before anyone sends).
-        """
-        self._reports += 1
-        self._changed += int(changed)
-        gate = self._gate
-        if self._reports == len(self.states):
-            self._close_round()
-        return gate
-
-    def count_broadcast(self) -> None:
-        """An agent broadcast in the current round."""
-        self.log[-1].broadcasts += 1
-
-    def _close_round(self) -> None:
+    def close_round(self, changed_agents: int) -> bool:
+        """Every agent has its consensus and bundle for this round; should the run stop?"""
         r = len(self.log)
-        self.log.append(RoundLog(changed_agents=self._changed))
-        self._quiet = 0 if self._changed else self._quiet + 1
-        if self.convergence_round is None and is_converged(self.states):
+        self.log.append(RoundLog(changed_agents=changed_agents))
+        self._quiet = 0 if changed_agents else self._quiet + 1
+        team = self.team
+        if self.convergence_round is None and team_converged(
+            team.winning_bids, team.winners, team.agents
+        ):
             self.convergence_round = r
             self.broadcasts_to_convergence = sum(entry.broadcasts for entry in self.log[:-1])
-        stop = (
+        self.rounds = r
+        return (
             (self.termination == "oracle" and self.convergence_round is not None)
             or (self.termination == "quiet" and self._quiet >= self.quiet_rounds)
             or (self.termination == "rounds" and r >= (self.fixed_rounds or 0))
             or r >= self.max_rounds
         )
-        self.rounds = r
-        self.stopped = stop
-        self._reports = 0
-        self._changed = 0
-        gate, self._gate = self._gate, self.env.event()
-        gate.succeed(stop)
-        if stop:
-            self.done.succeed()
+
+    def count_broadcasts(self, n: int) -> None:
+        """Agents broadcast ``n`` frames in the current round."""
+        self.log[-1].broadcasts += n
 
 
-def sync_agent(
+def apply_arrived(team: TeamState, arrived: Sequence[list[Delivery]]) -> None:
+    """Consensus phase: each agent applies its deliveries in order, batched over agents.
+
+    Step q applies every agent's q-th delivery at once; an agent's deliveries stay in
+    sender order, and each step is followed by that agent's release, as if it applied
+    them one by one.
+    """
+    depth = max((len(d) for d in arrived), default=0)
+    for q in range(depth):
+        batch = [d[q] for d in arrived if len(d) > q]
+        receivers = np.fromiter((m.receiver for m in batch), dtype=np.int64, count=len(batch))
+        senders = np.fromiter((m.sender for m in batch), dtype=np.int64, count=len(batch))
+        apply_messages_batch(
+            team.winning_bids,
+            team.winners,
+            team.timestamps,
+            receivers,
+            senders,
+            np.stack([m.payload[0] for m in batch]),
+            np.stack([m.payload[1] for m in batch]),
+            np.stack([m.payload[2] for m in batch]),
+            np.fromiter((m.arrival_s for m in batch), dtype=np.float64, count=len(batch)),
+        )
+        for receiver in receivers:
+            release_outbid(team.agents[receiver])
+
+
+def sync_team(
     env: simpy.Environment,
-    state: AgentState,
-    radio: Radio,
+    team: TeamState,
+    radios: Sequence[Radio],
     score: TimeDiscountedReward,
-    policy: SendPolicy,
+    policies: Sequence[SendPolicy],
     bundle_size: int,
     round_s: float,
     message_bytes: int,
     monitor: SyncMonitor,
 ):
-    """One robot in lock-step rounds: consensus, bundle, report, maybe send, wait."""
-    last_bids, last_winners = state.winning_bids.copy(), state.winners.copy()
+    """The team in lock-step rounds: consensus, bundles, oracle, sends, wait."""
+    n_agents = len(team.agents)
+    last_bids, last_winners = team.winning_bids.copy(), team.winners.copy()
     round_index = 0
     while True:
-        dirty = round_index == 0
-        for delivery in radio.take_arrived():
-            bids, winners, stamps = delivery.payload
-            dirty |= apply_message(state, delivery.sender, bids, winners, stamps, delivery.arrival_s)
-        if dirty:
-            # Bundle building depends only on y, z and the bundle: unchanged, it adds nothing.
-            build_bundle(state, score, bundle_size)
-        changed = not (
-            np.array_equal(state.winning_bids, last_bids)
-            and np.array_equal(state.winners, last_winners)
+        if round_index == 0:
+            dirty = np.ones(n_agents, dtype=bool)
+        else:
+            bids_before, winners_before = team.winning_bids.copy(), team.winners.copy()
+            apply_arrived(team, [radio.take_arrived() for radio in radios])
+            dirty = np.any(team.winning_bids != bids_before, axis=1) | np.any(
+                team.winners != winners_before, axis=1
+            )
+        # Bundle building depends only on y, z and the bundle: unchanged, it adds nothing.
+        for i in np.flatnonzero(dirty):
+            build_bundle(team.agents[i], score, bundle_size)
+        changed = np.any(team.winning_bids != last_bids, axis=1) | np.any(
+            team.winners != last_winners, axis=1
         )
-        if changed:
-            last_bids, last_winners = state.winning_bids.copy(), state.winners.copy()
-        stop = yield monitor.report(changed)
-        if stop:
+        if changed.any():
+            # New arrays, never mutated: sent payloads may keep views of their rows.
+            last_bids, last_winners = team.winning_bids.copy(), team.winners.copy()
+        if monitor.close_round(int(np.count_nonzero(changed))):
             return
-        if policy.should_send(changed, round_index):
-            payload = (last_bids, last_winners, state.timestamps.copy())
-            radio.send(payload, message_bytes)
-            monitor.count_broadcast()
+        sent = 0
+        for i, radio in enumerate(radios):
+            if policies[i].should_send(bool(changed[i]), round_index):
+                radio.send((last_bids[i], last_winners[i], team.timestamps[i].copy()), message_bytes)
+                sent += 1
+        monitor.count_broadcasts(sent)
         yield env.timeout(round_s)
         round_index += 1

@@ -374,7 +374,12 @@ class Medium:
     def _deliver(self, event: simpy.Event) -> None:
         deliveries: list[Delivery] = event.value
         for delivery in deliveries:
-            self.radio(delivery.receiver).inbox.put(delivery)
+            inbox = self.radio(delivery.receiver).inbox
+            if inbox.get_queue:
+                inbox.put(delivery)
+            else:
+                # Nobody waits on this unbounded store: a put event would only append.
+                inbox.items.append(delivery)
         self.counters.receptions += len(deliveries)
 
 

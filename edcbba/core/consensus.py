@@ -2,13 +2,19 @@
 
 Receiver i, sender k, task j; m and n are other agents. Per task, the receiver either
 leaves its entry, updates it to the sender's (y_kj, z_kj), or resets it (no bid, no
-winner). The table is evaluated for all tasks at once with boolean masks.
+winner). Equal bids go to the lower agent index. Timestamps are updated *after* the
+table: updating them first would make every ``s_km > s_im`` test false.
 
-Equal bids go to the lower agent index. Timestamps are updated *after* the table:
-updating them first would make every ``s_km > s_im`` test false.
+The table is written once, row by row, in :func:`table_action`. Every case of a task
+comes down to who the two winners are (sender, receiver, none or another agent, and
+whether two "other" agents are the same one) and four yes/no comparisons; the table is
+compiled into a lookup array over those, so deciding all tasks of a message (or of
+many messages) is a few numpy operations and one lookup.
 """
 
 from __future__ import annotations
+
+import itertools
 
 import numpy as np
 
@@ -19,6 +25,120 @@ from edcbba.core.state import NO_WINNER, AgentState
 LEAVE: int = 0
 UPDATE: int = 1
 RESET: int = 2
+
+#: Who a winner entry names, from the receiver's point of view.
+SENDER, RECEIVER, NOBODY, OTHER = 0, 1, 2, 3
+
+
+def table_action(
+    z_kj: int,
+    z_ij: int,
+    same_other: bool,
+    newer_zk: bool,
+    newer_zi: bool,
+    outbid: bool,
+    older_zk: bool,
+) -> int:
+    """One cell of Table 1 of Choi, Brunet & How (2009).
+
+    Args:
+        z_kj: whom the sender names as winner: SENDER, RECEIVER, NOBODY or OTHER (m).
+        z_ij: whom the receiver names: SENDER, RECEIVER, NOBODY or OTHER (m or n).
+        same_other: both name the same other agent (row m/m rather than m/n).
+        newer_zk: s_km > s_im for m = z_kj.
+        newer_zi: s_km > s_im (or s_kn > s_in) for the agent z_ij names.
+        outbid: y_kj > y_ij, equal bids going to the lower agent index.
+        older_zk: s_im > s_km for m = z_kj.
+    """
+    if z_kj == SENDER:
+        if z_ij == RECEIVER:
+            return UPDATE if outbid else LEAVE
+        if z_ij == SENDER:
+            return UPDATE
+        if z_ij == OTHER:
+            return UPDATE if newer_zi or outbid else LEAVE
+        return UPDATE  # z_ij none
+    if z_kj == RECEIVER:
+        if z_ij == RECEIVER:
+            return LEAVE
+        if z_ij == SENDER:
+            return RESET
+        if z_ij == OTHER:
+            return RESET if newer_zi else LEAVE
+        return LEAVE  # z_ij none
+    if z_kj == OTHER:
+        if z_ij == RECEIVER:
+            return UPDATE if newer_zk and outbid else LEAVE
+        if z_ij == SENDER:
+            return UPDATE if newer_zk else RESET
+        if z_ij == OTHER and same_other:  # m, m
+            return UPDATE if newer_zk else LEAVE
+        if z_ij == OTHER:  # m, n
+            if newer_zk and newer_zi:
+                return UPDATE
+            if newer_zk and outbid:
+                return UPDATE
+            if newer_zi and older_zk:
+                return RESET
+            return LEAVE
+        return UPDATE if newer_zk else LEAVE  # z_ij none
+    # z_kj none
+    if z_ij == RECEIVER:
+        return LEAVE
+    if z_ij == SENDER:
+        return UPDATE
+    if z_ij == OTHER:
+        return UPDATE if newer_zi else LEAVE
+    return LEAVE  # none, none
+
+
+def _compile_table() -> np.ndarray:
+    table = np.zeros((4, 4, 2, 2, 2, 2, 2), dtype=np.int8)
+    for index in itertools.product(range(4), range(4), *([(0, 1)] * 5)):
+        zk, zi, *flags = index
+        table[index] = table_action(zk, zi, *(bool(f) for f in flags))
+    return table.reshape(-1)
+
+
+_TABLE = _compile_table()
+
+
+def _classify(winners: np.ndarray, receiver, sender) -> np.ndarray:
+    cls = np.full(winners.shape, OTHER, dtype=np.intp)
+    cls[winners == NO_WINNER] = NOBODY
+    cls[winners == receiver] = RECEIVER
+    cls[winners == sender] = SENDER
+    return cls
+
+
+def decide_elements(
+    receiver,
+    sender,
+    bids_i: np.ndarray,
+    winners_i: np.ndarray,
+    bids_k: np.ndarray,
+    winners_k: np.ndarray,
+    sk_at_zk: np.ndarray,
+    si_at_zk: np.ndarray,
+    sk_at_zi: np.ndarray,
+    si_at_zi: np.ndarray,
+) -> np.ndarray:
+    """The table on arrays of (receiver, sender, task) cases, timestamps already looked up.
+
+    ``sk_at_zk`` is s_k[z_kj], ``si_at_zi`` is s_i[z_ij] and so on (any value where the
+    entry names nobody: it is not used there). ``receiver`` and ``sender`` broadcast.
+    """
+    zk_cls = _classify(winners_k, receiver, sender)
+    zi_cls = _classify(winners_i, receiver, sender)
+    # Equal bids go to the lower agent index.
+    outbid = (bids_k > bids_i) | ((bids_k == bids_i) & (winners_k < winners_i))
+    index = zk_cls * 4 + zi_cls
+    index = index * 2 + (winners_k == winners_i)
+    index = index * 2 + (sk_at_zk > si_at_zk)
+    index = index * 2 + (sk_at_zi > si_at_zi)
+    index = index * 2 + outbid
+    index = index * 2 + (si_at_zk > sk_at_zk)
+    return _TABLE[index]
 
 
 def decide(
@@ -31,7 +151,7 @@ def decide(
     winners_k: np.ndarray,
     stamps_k: np.ndarray,
 ) -> np.ndarray:
-    """The receiver's action on every task, by the CBBA decision table.
+    """The receiver's action on every task of one message, by the CBBA decision table.
 
     Args:
         receiver: i.
@@ -46,46 +166,20 @@ def decide(
     Returns:
         int8 array of ``LEAVE``, ``UPDATE`` or ``RESET``, one per task.
     """
-    i, k = receiver, sender
-    zk, zi = winners_k, winners_i
-    zk_k, zk_i, zk_none = zk == k, zk == i, zk == NO_WINNER
-    zk_m = ~(zk_k | zk_i | zk_none)
-    zi_i, zi_k, zi_none = zi == i, zi == k, zi == NO_WINNER
-    zi_m = ~(zi_i | zi_k | zi_none)
-
-    # s_k[z] > s_i[z] for the agent named by the sender (m = z_kj) and by the receiver
-    # (m or n = z_ij); meaningless (and masked out below) where that name is "none".
-    zk_idx = np.where(zk_none, 0, zk)
-    zi_idx = np.where(zi_none, 0, zi)
-    newer_zk = stamps_k[zk_idx] > stamps_i[zk_idx]
-    older_zk = stamps_i[zk_idx] > stamps_k[zk_idx]
-    newer_zi = stamps_k[zi_idx] > stamps_i[zi_idx]
-    # Equal bids go to the lower agent index.
-    outbid = (bids_k > bids_i) | ((bids_k == bids_i) & (zk < zi))
-
-    update = (
-        (zk_k & zi_i & outbid)
-        | (zk_k & zi_k)
-        | (zk_k & zi_m & (newer_zi | outbid))
-        | (zk_k & zi_none)
-        | (zk_m & zi_i & newer_zk & outbid)
-        | (zk_m & zi_k & newer_zk)
-        | (zk_m & zi_m & (zk == zi) & newer_zk)
-        | (zk_m & zi_m & (zk != zi) & newer_zk & (newer_zi | outbid))
-        | (zk_m & zi_none & newer_zk)
-        | (zk_none & zi_k)
-        | (zk_none & zi_m & newer_zi)
+    zk_idx = np.where(winners_k == NO_WINNER, 0, winners_k)
+    zi_idx = np.where(winners_i == NO_WINNER, 0, winners_i)
+    return decide_elements(
+        receiver,
+        sender,
+        bids_i,
+        winners_i,
+        bids_k,
+        winners_k,
+        stamps_k[zk_idx],
+        stamps_i[zk_idx],
+        stamps_k[zi_idx],
+        stamps_i[zi_idx],
     )
-    reset = (
-        (zk_i & zi_k)
-        | (zk_i & zi_m & newer_zi)
-        | (zk_m & zi_k & ~newer_zk)
-        | (zk_m & zi_m & (zk != zi) & ~(newer_zk & (newer_zi | outbid)) & newer_zi & older_zk)
-    )
-    actions = np.zeros(zk.shape[0], dtype=np.int8)
-    actions[update] = UPDATE
-    actions[reset & ~update] = RESET
-    return actions
 
 
 def apply_message(
@@ -135,9 +229,72 @@ def apply_message(
     )
 
 
-def _merge_timestamps(state: AgentState, sender: int, stamps_k: np.ndarray, received_s: float) -> None:
+def _merge_timestamps(
+    state: AgentState, sender: int, stamps_k: np.ndarray, received_s: float
+) -> None:
     """s_ik = time of reception; s_in = max(s_in, s_kn) for every other n."""
     own = state.timestamps[state.index]
     np.maximum(state.timestamps, stamps_k, out=state.timestamps)
     state.timestamps[state.index] = own
     state.timestamps[sender] = received_s
+
+
+def apply_messages_batch(
+    bids: np.ndarray,
+    winners: np.ndarray,
+    stamps: np.ndarray,
+    receivers: np.ndarray,
+    senders: np.ndarray,
+    bids_k: np.ndarray,
+    winners_k: np.ndarray,
+    stamps_k: np.ndarray,
+    received_s: np.ndarray,
+) -> None:
+    """Apply one message to each of several distinct receivers at once (table and timestamps).
+
+    The team's arrays hold one row per agent. Row ``receivers[b]`` receives the message of
+    ``senders[b]`` whose content is row b of ``bids_k``, ``winners_k`` and ``stamps_k``.
+    Identical, per receiver, to :func:`apply_message` without the release step, which
+    the caller runs on each receiver afterwards.
+
+    Args:
+        bids: y of the whole team, (N_a, N_t), changed in place.
+        winners: z of the whole team, (N_a, N_t), changed in place.
+        stamps: s of the whole team, (N_a, N_a), changed in place.
+        receivers: (B,) distinct agent ids.
+        senders: (B,) agent ids.
+        bids_k: (B, N_t) the messages' y.
+        winners_k: (B, N_t) the messages' z.
+        stamps_k: (B, N_a) the messages' s.
+        received_s: (B,) reception times.
+    """
+    n_agents = stamps.shape[1]
+    bids_i = bids[receivers]
+    winners_i = winners[receivers]
+    stamps_i = stamps[receivers]
+    # Only entries on which the two views differ can change: equal ones leave, or update
+    # to the same values. Decide those alone, as flat (message, task) cases.
+    rows, tasks = np.nonzero((winners_k != winners_i) | (bids_k != bids_i))
+    if rows.size:
+        zk, zi = winners_k[rows, tasks], winners_i[rows, tasks]
+        yk, yi = bids_k[rows, tasks], bids_i[rows, tasks]
+        base = rows * n_agents
+        zk_flat = base + np.where(zk == NO_WINNER, 0, zk)
+        zi_flat = base + np.where(zi == NO_WINNER, 0, zi)
+        sk, si = stamps_k.reshape(-1), stamps_i.reshape(-1)
+        actions = decide_elements(
+            receivers[rows], senders[rows], yi, zi, yk, zk,
+            sk[zk_flat], si[zk_flat], sk[zi_flat], si[zi_flat],
+        )  # fmt: skip
+        update, reset = actions == UPDATE, actions == RESET
+        bids_i[rows[update], tasks[update]] = yk[update]
+        winners_i[rows[update], tasks[update]] = zk[update]
+        bids_i[rows[reset], tasks[reset]] = 0.0
+        winners_i[rows[reset], tasks[reset]] = NO_WINNER
+        bids[receivers] = bids_i
+        winners[receivers] = winners_i
+    batch = np.arange(receivers.shape[0])
+    merged = np.maximum(stamps_i, stamps_k)
+    merged[batch, receivers] = stamps_i[batch, receivers]
+    merged[batch, senders] = received_s
+    stamps[receivers] = merged

@@ -30,6 +30,13 @@ def disagreements(states: Sequence[AgentState]) -> int:
     return int(np.count_nonzero(np.any(winners != winners[0], axis=0)))
 
 
+def team_converged(bids: np.ndarray, winners: np.ndarray, states: Sequence[AgentState]) -> bool:
+    """:func:`is_converged` for a team whose views are rows of ``bids`` and ``winners``."""
+    if not (np.all(winners == winners[0]) and np.all(bids == bids[0])):
+        return False
+    return is_converged(states)
+
+
 def is_converged(states: Sequence[AgentState]) -> bool:
     """All agents hold the same winners and bids, each winner holds its task, no task twice."""
     first = states[0]

@@ -7,8 +7,8 @@ in the path is Eq. 5 of the ED-CBBA paper: ``max_n S_i(p (+)_n j) - S_i(p)``.
 
 Inserting j at position q changes nothing before q, gives j its own arrival time, and
 delays every later task by the same detour ``delta``; so the gain of every task at every
-position is ``c_j exp(-l t_j) + (exp(-l delta) - 1) * S_after(q)``, one numpy expression
-per position over all tasks at once.
+position is ``c_j exp(-l t_j) + (exp(-l delta) - 1) * S_after(q)``: one numpy expression
+over all positions and all tasks at once.
 """
 
 from __future__ import annotations
@@ -112,30 +112,25 @@ class TimeDiscountedReward:
             gains = self._values * np.exp(-lam * self._agent_task_m[agent] / speed)
             return gains, np.zeros(gains.shape[0], dtype=np.int64)
 
+        path_idx = np.asarray(path, dtype=np.intp)
         times = self.arrival_times_s(agent, path)
-        rewards = self._values[list(path)] * np.exp(-lam * times)
+        rewards = self._values[path_idx] * np.exp(-lam * times)
         # after[q] = score of the tasks that come after insertion point q.
-        after = np.concatenate([np.cumsum(rewards[::-1])[::-1], [0.0]])
-        gains = np.empty((n + 1, self._values.shape[0]))
-        for q in range(n + 1):
-            if q == 0:
-                depart_s = 0.0
-                to_task_m = self._agent_task_m[agent]
-            else:
-                prev = path[q - 1]
-                depart_s = times[q - 1] + self._durations[prev]
-                to_task_m = self._task_task_m[prev]
-            arrive_s = depart_s + to_task_m / speed
-            gain = self._values * np.exp(-lam * arrive_s)
-            if q < n:
-                nxt = path[q]
-                old_leg_m = (
-                    self._agent_task_m[agent, nxt] if q == 0 else self._task_task_m[path[q - 1], nxt]
-                )
-                delta_s = (to_task_m + self._task_task_m[:, nxt] - old_leg_m) / speed
-                delta_s = delta_s + self._durations
-                gain = gain + (np.exp(-lam * delta_s) - 1.0) * after[q]
-            gains[q] = gain
+        after = np.cumsum(rewards[::-1])[::-1]
+        # Row q: distance from the q-th stop (the start, then each task of the path) to
+        # every task. Inserting after stop q, the task's own leg leaves from there, and
+        # (for q < n) the next leg goes from it to path[q], whose distances are row q+1.
+        from_stop_m = np.empty((n + 1, self._values.shape[0]))
+        from_stop_m[0] = self._agent_task_m[agent]
+        from_stop_m[1:] = self._task_task_m[path_idx]
+        depart_s = np.empty(n + 1)
+        depart_s[0] = 0.0
+        depart_s[1:] = times + self._durations[path_idx]
+        gains = self._values * np.exp(-lam * (depart_s[:, None] + from_stop_m / speed))
+        old_leg_m = from_stop_m[np.arange(n), path_idx]
+        delta_s = (from_stop_m[:n] + from_stop_m[1:] - old_leg_m[:, None]) / speed
+        delta_s += self._durations
+        gains[:n] += np.expm1(-lam * delta_s) * after[:, None]
         positions = np.argmax(gains, axis=0)
         best = gains[positions, np.arange(gains.shape[1])]
         best[list(path)] = 0.0

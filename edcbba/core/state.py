@@ -50,3 +50,26 @@ class AgentState:
             list(self.bundle),
             list(self.path),
         )
+
+
+@dataclass
+class TeamState:
+    """The views of all agents, stored as one array per quantity (one row per agent).
+
+    Each agent's :class:`AgentState` holds row views into these arrays, so the pure
+    per-agent functions and the batched ones act on the same numbers.
+    """
+
+    winning_bids: np.ndarray
+    winners: np.ndarray
+    timestamps: np.ndarray
+    agents: list[AgentState]
+
+    @classmethod
+    def initial(cls, n_agents: int, n_tasks: int) -> TeamState:
+        """A team in which no agent knows anything."""
+        bids = np.zeros((n_agents, n_tasks), dtype=np.float64)
+        winners = np.full((n_agents, n_tasks), NO_WINNER, dtype=np.int64)
+        stamps = np.zeros((n_agents, n_agents), dtype=np.float64)
+        agents = [AgentState(i, bids[i], winners[i], stamps[i]) for i in range(n_agents)]
+        return cls(bids, winners, stamps, agents)
