@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import pandas as pd
@@ -17,9 +18,9 @@ from rich.progress import (
 )
 from rich.table import Table
 
-from edcbba.experiment import default_workers, expand, run_batch
+from edcbba.experiment import chunked, default_workers, expand, make_executor
 from edcbba.scenario import ScenarioError, load_scenario
-from edcbba.store import write_results
+from edcbba.store import ResultsStore, StoreConflict
 
 app = typer.Typer(
     add_completion=False,
@@ -55,11 +56,19 @@ def run(
     scenario: Path = typer.Argument(..., help="scenario YAML file"),
     out: Path | None = typer.Option(None, "--out", help="results folder [default: results/NAME]"),
     workers: int = typer.Option(
-        0, "--workers", help="local worker processes; 1 runs in-process [default: one per core]"
+        0, "--workers", help="worker processes; 1 runs in-process [default: one per core]"
+    ),
+    scheduler: str | None = typer.Option(
+        None,
+        "--scheduler",
+        help="Dask scheduler address tcp://HOST:PORT, or 'local' to start a LocalCluster",
+    ),
+    force: bool = typer.Option(
+        False, "--force", help="if --out holds another scenario's runs, move them aside"
     ),
     quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
 ) -> None:
-    """Run every replicate of every sweep point and write the results folder."""
+    """Run every replicate of every sweep point into a results folder; resumes if stopped."""
     try:
         sc, text = load_scenario(scenario)
         specs = expand(sc)
@@ -67,30 +76,71 @@ def run(
         _fail(str(exc))
     if workers < 0:
         _fail(f"--workers = {workers}: must be 0 (one per core) or a positive count")
+    if scheduler is not None and not (scheduler == "local" or "://" in scheduler):
+        _fail(f"--scheduler = {scheduler!r}: give tcp://HOST:PORT or 'local'")
     n_workers = workers or default_workers()
     out_dir = out if out is not None else Path("results") / sc.name
     if out_dir.exists() and not out_dir.is_dir():
         _fail(f"--out = {str(out_dir)!r}: exists and is not a folder")
+    store = ResultsStore(out_dir, sc, text)
+    try:
+        store.open(force=force)
+    except StoreConflict as exc:
+        _fail(str(exc))
+    stored = store.completed_ids()
+    todo = [spec for spec in specs if spec.run_id not in stored]
+    if stored:
+        console.print(f"resuming: {len(specs) - len(todo)} of {len(specs)} runs already stored")
+    try:
+        executor = make_executor(n_workers, scheduler)
+    except OSError as exc:
+        _fail(f"--scheduler = {scheduler!r}: cannot connect ({exc})")
 
     progress = Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
         MofNCompleteColumn(),
+        TextColumn("failed {task.fields[failed]}"),
+        TextColumn("{task.fields[rate]} runs/s"),
         TimeElapsedColumn(),
         TextColumn("left"),
         TimeRemainingColumn(),
         console=console,
         disable=quiet or not console.is_terminal,
     )
-    with progress:
-        bar = progress.add_task(f"{sc.name}", total=len(specs))
-        results = run_batch(
-            specs, workers=n_workers, on_result=lambda spec, res: progress.advance(bar)
-        )
-    write_results(out_dir, sc, text, results)
-    runs = pd.DataFrame([r.run for r in results])
-    console.print(summary_table(runs, [key for key, _ in specs[0].swept]))
-    console.print(f"{len(results)} runs with {n_workers} worker(s) -> {out_dir}/")
+    failed = 0
+    interrupted = False
+    started = time.perf_counter()
+    try:
+        with progress:
+            bar = progress.add_task(sc.name, total=len(todo), failed=0, rate="-")
+            for results in executor.run(chunked(todo, executor.workers)):
+                store.write_chunk(results)
+                failed += sum(1 for r in results if r.run.get("error"))
+                done = progress.tasks[bar].completed + len(results)
+                rate = done / max(time.perf_counter() - started, 1e-9)
+                progress.update(bar, advance=len(results), failed=failed, rate=f"{rate:.1f}")
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        executor.close()
+    frames = store.consolidate(specs)
+    runs = frames["runs"]
+    ok = runs[runs["error"].isna()] if "error" in runs else runs
+    if len(ok):
+        console.print(summary_table(ok, [key for key, _ in specs[0].swept]))
+    n_failed = len(runs) - len(ok)
+    backend = f"Dask scheduler {scheduler}" if scheduler else f"{executor.workers} worker(s)"
+    console.print(
+        f"{len(runs)} of {len(specs)} runs stored ({n_failed} failed) with {backend} "
+        f"in {time.perf_counter() - started:.1f} s -> {out_dir}/"
+    )
+    if n_failed:
+        first = runs.loc[runs["error"].notna(), "error"].iloc[0]
+        console.print(f"failed runs are in runs.parquet with their error; first: {first}")
+    if interrupted:
+        errors.print("interrupted: run the same command again to resume", soft_wrap=True)
+        raise typer.Exit(code=130)
 
 
 def summary_table(runs: pd.DataFrame, swept: list[str]) -> Table:

@@ -127,6 +127,44 @@ def simulate(spec: RunSpec) -> tuple[World, list[AgentState], SyncMonitor, Mediu
     return world, team.agents, monitor, medium, message_bytes
 
 
+def spec_columns(spec: RunSpec) -> dict[str, Any]:
+    """Identifiers and parameters of a run: the leading columns of its row."""
+    sc = spec.scenario
+    row: dict[str, Any] = {
+        "run_id": spec.run_id,
+        "scenario": sc.name,
+        "replicate": spec.replicate,
+        "seed": sc.seed,
+        "protocol": sc.algorithm.protocol,
+        "mode": sc.algorithm.mode,
+        "n_agents": sc.world.agents.count,
+        "n_tasks": sc.world.tasks.count,
+        "bundle_size": sc.algorithm.bundle_size,
+        "range_m": sc.channel.range_m,
+        "bitrate_bps": sc.channel.bitrate_bps,
+        "loss_model": sc.channel.loss.model,
+        "loss_p": sc.channel.loss.p,
+    }
+    # The swept values as the schema resolved them (a YAML 0 for a float key is 0.0).
+    row.update({key: _resolved(sc, key) for key, _ in spec.swept})
+    return row
+
+
+def _resolved(scenario: Scenario, dotted: str) -> Any:
+    node: Any = scenario
+    for part in dotted.split("."):
+        node = getattr(node, part)
+    return node
+
+
+def failed_result(spec: RunSpec, error: str, details: str = "") -> RunResult:
+    """The row of a run that raised: its parameters and the error, no measures."""
+    row = spec_columns(spec)
+    row["error"] = error
+    row["error_details"] = details
+    return RunResult(row)
+
+
 def run_one(spec: RunSpec) -> RunResult:
     """Simulate one run and measure it: the DESIGN.md results columns."""
     started = time.perf_counter()
@@ -154,22 +192,7 @@ def run_one(spec: RunSpec) -> RunResult:
                 }
             )
     held = {row["task"] for row in assignments}
-    row: dict[str, Any] = {
-        "run_id": run_id,
-        "scenario": sc.name,
-        "replicate": spec.replicate,
-        "seed": sc.seed,
-        "protocol": sc.algorithm.protocol,
-        "mode": sc.algorithm.mode,
-        "n_agents": world.n_agents,
-        "n_tasks": world.n_tasks,
-        "bundle_size": sc.algorithm.bundle_size,
-        "range_m": sc.channel.range_m,
-        "bitrate_bps": sc.channel.bitrate_bps,
-        "loss_model": sc.channel.loss.model,
-        "loss_p": sc.channel.loss.p,
-    }
-    row.update({key: value for key, value in spec.swept})
+    row = spec_columns(spec)
     row.update(
         {
             "converged": converged,
@@ -200,6 +223,8 @@ def run_one(spec: RunSpec) -> RunResult:
             "diameter": diameter,
             "round_bound": n_min * diameter if diameter is not None else None,
             "wall_time_s": time.perf_counter() - started,
+            "error": None,
+            "error_details": None,
         }
     )
     world_rows = [
