@@ -82,30 +82,58 @@ class SyncMonitor:
         self.log[-1].broadcasts += n
 
 
+@dataclass(frozen=True, slots=True)
+class StateMessage:
+    """A full state message: row ``sender`` of the team's snapshot taken when it was sent.
+
+    The snapshot arrays are never changed after the round that made them, so many
+    messages can share them; the consensus phase then gathers a batch of messages with
+    one index operation instead of stacking them one by one.
+    """
+
+    snapshot: tuple[np.ndarray, np.ndarray, np.ndarray]
+    sender: int
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(y_k, z_k, s_k) of the sender."""
+        bids, winners, stamps = self.snapshot
+        return bids[self.sender], winners[self.sender], stamps[self.sender]
+
+
+def _gather(batch: list[Delivery]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    snapshot = batch[0].payload.snapshot
+    senders = [m.sender for m in batch]
+    if all(m.payload.snapshot is snapshot for m in batch):
+        return snapshot[0][senders], snapshot[1][senders], snapshot[2][senders]
+    rows = [m.payload.arrays() for m in batch]
+    return tuple(np.stack([r[n] for r in rows]) for n in range(3))  # type: ignore[return-value]
+
+
 def apply_arrived(team: TeamState, arrived: Sequence[list[Delivery]]) -> None:
     """Consensus phase: each agent applies its deliveries in order, batched over agents.
 
     Step q applies every agent's q-th delivery at once; an agent's deliveries stay in
-    sender order, and each step is followed by that agent's release, as if it applied
-    them one by one.
+    sender order, and each step is followed by the release of the agents it changed,
+    as if each agent applied its messages one by one.
     """
     depth = max((len(d) for d in arrived), default=0)
     for q in range(depth):
         batch = [d[q] for d in arrived if len(d) > q]
         receivers = np.fromiter((m.receiver for m in batch), dtype=np.int64, count=len(batch))
         senders = np.fromiter((m.sender for m in batch), dtype=np.int64, count=len(batch))
-        apply_messages_batch(
+        bids_k, winners_k, stamps_k = _gather(batch)
+        touched = apply_messages_batch(
             team.winning_bids,
             team.winners,
             team.timestamps,
             receivers,
             senders,
-            np.stack([m.payload[0] for m in batch]),
-            np.stack([m.payload[1] for m in batch]),
-            np.stack([m.payload[2] for m in batch]),
+            bids_k,
+            winners_k,
+            stamps_k,
             np.fromiter((m.arrival_s for m in batch), dtype=np.float64, count=len(batch)),
         )
-        for receiver in receivers:
+        for receiver in touched:
             release_outbid(team.agents[receiver])
 
 
@@ -145,9 +173,12 @@ def sync_team(
         if monitor.close_round(int(np.count_nonzero(changed))):
             return
         sent = 0
+        snapshot = None
         for i, radio in enumerate(radios):
             if policies[i].should_send(bool(changed[i]), round_index):
-                radio.send((last_bids[i], last_winners[i], team.timestamps[i].copy()), message_bytes)
+                if snapshot is None:
+                    snapshot = (last_bids, last_winners, team.timestamps.copy())
+                radio.send(StateMessage(snapshot, i), message_bytes)
                 sent += 1
         monitor.count_broadcasts(sent)
         yield env.timeout(round_s)

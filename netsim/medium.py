@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import operator
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import networkx as nx
 import numpy as np
@@ -35,9 +36,8 @@ from netsim.config import ChannelConfig
 __all__ = ["ChannelCounters", "Delivery", "Medium", "Radio"]
 
 
-@dataclass(frozen=True, slots=True)
-class Delivery:
-    """One frame as received by one node.
+class Delivery(NamedTuple):
+    """One frame as received by one node (immutable; a tuple, cheap to make per receiver).
 
     Attributes:
         sender: Id of the transmitting node.
@@ -373,8 +373,10 @@ class Medium:
 
     def _deliver(self, event: simpy.Event) -> None:
         deliveries: list[Delivery] = event.value
+        radios = self._radios
         for delivery in deliveries:
-            inbox = self.radio(delivery.receiver).inbox
+            radio = radios[delivery.receiver] or self.radio(delivery.receiver)
+            inbox = radio.inbox
             if inbox.get_queue:
                 inbox.put(delivery)
             else:

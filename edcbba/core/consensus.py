@@ -249,7 +249,7 @@ def apply_messages_batch(
     winners_k: np.ndarray,
     stamps_k: np.ndarray,
     received_s: np.ndarray,
-) -> None:
+) -> np.ndarray:
     """Apply one message to each of several distinct receivers at once (table and timestamps).
 
     The team's arrays hold one row per agent. Row ``receivers[b]`` receives the message of
@@ -267,8 +267,13 @@ def apply_messages_batch(
         winners_k: (B, N_t) the messages' z.
         stamps_k: (B, N_a) the messages' s.
         received_s: (B,) reception times.
+
+    Returns:
+        The receivers whose winning bids or winners changed: only they can have a task
+        to release (every other view is as consistent as before the message).
     """
     n_agents = stamps.shape[1]
+    touched = np.zeros(0, dtype=receivers.dtype)
     bids_i = bids[receivers]
     winners_i = winners[receivers]
     stamps_i = stamps[receivers]
@@ -293,8 +298,11 @@ def apply_messages_batch(
         winners_i[rows[reset], tasks[reset]] = NO_WINNER
         bids[receivers] = bids_i
         winners[receivers] = winners_i
+        changed_rows = np.unique(rows[update | reset])
+        touched = receivers[changed_rows]
     batch = np.arange(receivers.shape[0])
     merged = np.maximum(stamps_i, stamps_k)
     merged[batch, receivers] = stamps_i[batch, receivers]
     merged[batch, senders] = received_s
     stamps[receivers] = merged
+    return touched
