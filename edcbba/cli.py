@@ -143,6 +143,78 @@ def run(
         raise typer.Exit(code=130)
 
 
+@app.command()
+def report(
+    results: Path = typer.Argument(..., help="results folder written by 'edcbba run'"),
+    out: Path | None = typer.Option(None, "--out", help="where to write [default: RESULTS]"),
+) -> None:
+    """Draw the paper's figures and write REPORT.md for a results folder."""
+    from analysis.paper import write_report
+
+    if not (results / "runs.parquet").exists():
+        _fail(f"RESULTS = {str(results)!r}: no runs.parquet there (not a results folder)")
+    try:
+        path = write_report(results, out)
+    except ValueError as exc:
+        _fail(str(exc))
+    console.print(f"wrote {path} and {path.parent / 'figures'}/")
+
+
+@app.command()
+def show(
+    scenario: Path = typer.Argument(..., help="scenario YAML file"),
+    replicate: int = typer.Option(0, "--replicate", help="which replicate to draw"),
+    point: int = typer.Option(0, "--point", help="which sweep point (0 = the first)"),
+    out: Path | None = typer.Option(None, "--out", help="PNG file [default: SCENARIO-rR.png]"),
+) -> None:
+    """Draw one run: agents, tasks, links, each agent's path, and broadcasts per round.
+
+    Where the scenario sweeps the protocol, every protocol is run on the same world and
+    its broadcasts drawn; the allocation shown is the first protocol's.
+    """
+    from analysis.allocation import draw_allocation
+    from edcbba.run import RunSpec, simulate
+
+    try:
+        sc, _ = load_scenario(scenario)
+        points = sc.run_settings()
+    except ScenarioError as exc:
+        _fail(str(exc))
+    if not 0 <= replicate < sc.replicates:
+        _fail(f"--replicate = {replicate}: allowed 0..{sc.replicates - 1}")
+    if not 0 <= point < len(points):
+        _fail(f"--point = {point}: allowed 0..{len(points) - 1}")
+    swept, resolved = points[point]
+    protocols = [p for p in sc.sweep.get("algorithm.protocol", [resolved.algorithm.protocol])]
+    curves: dict[str, list[int]] = {}
+    drawn = None
+    for protocol in protocols:
+        variant = resolved.model_copy(
+            update={"algorithm": resolved.algorithm.model_copy(update={"protocol": protocol})}
+        )
+        world, states, monitor, medium, _ = simulate(RunSpec(variant, replicate))
+        # The last logged round is the one at whose start the run ended: nobody sent.
+        curves[protocol] = [entry.broadcasts for entry in monitor.log[:-1]]
+        if drawn is None:
+            drawn = (world, states, medium, monitor, protocol)
+    world, states, medium, monitor, protocol = drawn
+    target = out or scenario.with_name(f"{scenario.stem}-r{replicate}.png")
+    others = ", ".join(f"{k}={v}" for k, v in swept.items() if k != "algorithm.protocol")
+    draw_allocation(
+        world.agent_positions_m,
+        world.task_positions_m,
+        list(medium.graph().edges()),
+        [s.path for s in states],
+        curves,
+        f"{sc.name}, replicate {replicate}{', ' + others if others else ''}: "
+        f"{world.n_agents} agents, {world.n_tasks} tasks, K = {resolved.algorithm.bundle_size}; "
+        f"paths by {protocol.upper()}, agreement at round {monitor.convergence_round}",
+        target,
+        resolved.world.area_m,
+    )
+    console.print(f"wrote {target}")
+
+
 def summary_table(runs: pd.DataFrame, swept: list[str]) -> Table:
     """Per protocol and swept value: mean broadcasts, convergence rate, mean total score."""
     keys = ["protocol"] + [k for k in swept if k != "algorithm.protocol"]

@@ -1,0 +1,112 @@
+"""Reading a results folder, and the derived quantities every report uses.
+
+Only the files of a results folder are read: ``runs.parquet``, ``rounds.parquet``,
+``assignments.parquet`` and ``manifest.json``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+#: What identifies "the same world" across protocols: everything but the protocol.
+WORLD_KEYS = ["n_agents", "n_tasks", "bundle_size", "replicate"]
+
+
+@dataclass
+class Results:
+    """The tables of one results folder."""
+
+    folder: Path
+    runs: pd.DataFrame
+    rounds: pd.DataFrame
+    assignments: pd.DataFrame
+    manifest: dict
+
+    @classmethod
+    def load(cls, folder: str | Path) -> Results:
+        """Read a results folder written by ``edcbba run``.
+
+        Raises:
+            FileNotFoundError: if the folder has no ``runs.parquet``.
+        """
+        folder = Path(folder)
+        runs_path = folder / "runs.parquet"
+        if not runs_path.exists():
+            raise FileNotFoundError(f"{folder}: no runs.parquet (is this a results folder?)")
+        runs = pd.read_parquet(runs_path)
+        if "error" in runs:
+            runs = runs[runs["error"].isna()]
+        rounds = pd.read_parquet(folder / "rounds.parquet")
+        assignments = pd.read_parquet(folder / "assignments.parquet")
+        manifest_path = folder / "manifest.json"
+        manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
+        return cls(folder, runs.reset_index(drop=True), rounds, assignments, manifest)
+
+    def extra_keys(self) -> list[str]:
+        """Swept keys other than the protocol, agent count, task count and bundle size."""
+        skip = {"algorithm.protocol", "world.agents.count", "world.tasks.count",
+                "algorithm.bundle_size"}  # fmt: skip
+        return [c for c in self.runs.columns if "." in c and c not in skip]
+
+
+def allocation_signature(assignments: pd.DataFrame) -> pd.Series:
+    """One hashable value per run: every agent's path, in order, with its bids."""
+    ordered = assignments.sort_values(["run_id", "agent", "order"])
+    keyed = ordered.assign(
+        item=list(zip(ordered["agent"], ordered["task"], ordered["bid"].round(9), strict=True))
+    )
+    return keyed.groupby("run_id")["item"].agg(tuple)
+
+
+def paired(results: Results, a: str = "cbba", b: str = "ed-cbba") -> pd.DataFrame:
+    """One row per world with the columns of protocol ``a`` and ``b`` side by side.
+
+    Columns get the suffixes ``_a`` and ``_b``; ``same_allocation`` says whether the two
+    final allocations are identical (every agent's path and bids).
+    """
+    keys = WORLD_KEYS + results.extra_keys()
+    runs = results.runs
+    left = runs[runs["protocol"] == a]
+    right = runs[runs["protocol"] == b]
+    merged = left.merge(right, on=keys, suffixes=("_a", "_b"), validate="one_to_one")
+    signature = allocation_signature(results.assignments)
+    merged["same_allocation"] = [
+        signature.get(x, ()) == signature.get(y, ())
+        for x, y in zip(merged["run_id_a"], merged["run_id_b"], strict=True)
+    ]
+    return merged
+
+
+def broadcasts_under_window(rounds: pd.DataFrame, window: int) -> pd.Series:
+    """Broadcasts of each run had it ended after ``window`` rounds without change.
+
+    Replays the quiet termination rule on the per-round log: the run ends at the start
+    of the first round that completes ``window`` consecutive rounds in which no agent's
+    bids or winners changed; broadcasts are counted up to then. Valid for windows no
+    longer than the one the run used (the log must reach that far).
+
+    Returns:
+        Series indexed by run_id; NaN where the log ends before the window is met.
+    """
+    frame = rounds.sort_values(["run_id", "round"])
+    quiet = frame["changed_agents"].eq(0)
+    # Length of the current streak of quiet rounds, per run.
+    streak_id = (~quiet).groupby(frame["run_id"]).cumsum()
+    streak = quiet.groupby([frame["run_id"], streak_id]).cumsum()
+    ends = frame[streak >= window].groupby("run_id")["round"].min()
+    cum = frame.groupby("run_id")["broadcasts"].cumsum() - frame["broadcasts"]
+    sent_before = pd.Series(cum.values, index=pd.MultiIndex.from_frame(frame[["run_id", "round"]]))
+    out = pd.Series(np.nan, index=frame["run_id"].unique(), dtype=float)
+    for run_id, end in ends.items():
+        out[run_id] = sent_before[(run_id, end)]
+    return out
+
+
+def reduction_percent(cbba: pd.Series, ed: pd.Series) -> float:
+    """100 * (1 - mean(ED) / mean(CBBA)): the paper's percentage reduction."""
+    return float(100.0 * (1.0 - ed.mean() / cbba.mean()))
