@@ -16,10 +16,10 @@ import numpy as np
 import simpy
 
 from edcbba.core.convergence import allocation_conflicts, disagreements
-from edcbba.core.policy import get_policy
+from edcbba.core.policy import make_protocol
 from edcbba.core.score import TimeDiscountedReward, World
 from edcbba.core.state import NO_WINNER, AgentState, TeamState
-from edcbba.messages import state_message_bytes
+from edcbba.messages import MessageSizes
 from edcbba.scenario import ChannelSettings, Scenario
 from edcbba.sync import SyncMonitor, sync_team
 from edcbba.world import make_world
@@ -97,7 +97,7 @@ def _diameter(graph: nx.Graph) -> int | None:
     return int(nx.diameter(graph))
 
 
-def simulate(spec: RunSpec) -> tuple[World, list[AgentState], SyncMonitor, Medium, int]:
+def simulate(spec: RunSpec) -> tuple[World, list[AgentState], SyncMonitor, Medium, MessageSizes]:
     """Run the simulation of ``spec`` and return its final state (for tests and tools)."""
     sc = spec.scenario
     algo = sc.algorithm
@@ -114,17 +114,16 @@ def simulate(spec: RunSpec) -> tuple[World, list[AgentState], SyncMonitor, Mediu
         max_rounds=algo.max_rounds,
         fixed_rounds=algo.rounds,
     )
-    policies = [get_policy(algo.protocol) for _ in range(world.n_agents)]
-    message_bytes = state_message_bytes(world.n_tasks, world.n_agents)
+    policies = [make_protocol(algo.protocol, algo.params) for _ in range(world.n_agents)]
+    sizes = MessageSizes.measure(world.n_tasks, world.n_agents)
     radios = [medium.radio(i) for i in range(world.n_agents)]
     process = env.process(
         sync_team(
-            env, team, radios, score, policies, algo.bundle_size, algo.round_s, message_bytes,
-            monitor,
+            env, team, radios, score, policies, algo.bundle_size, algo.round_s, sizes, monitor,
         )
     )
     env.run(until=process)
-    return world, team.agents, monitor, medium, message_bytes
+    return world, team.agents, monitor, medium, sizes
 
 
 def spec_columns(spec: RunSpec) -> dict[str, Any]:
@@ -169,14 +168,15 @@ def run_one(spec: RunSpec) -> RunResult:
     """Simulate one run and measure it: the DESIGN.md results columns."""
     started = time.perf_counter()
     sc = spec.scenario
-    world, states, monitor, medium, message_bytes = simulate(spec)
+    world, states, monitor, medium, sizes = simulate(spec)
     score = TimeDiscountedReward(world)
     run_id = spec.run_id
     diameter = _diameter(medium.graph())
     n_min = min(world.n_tasks, sc.algorithm.bundle_size * world.n_agents)
     converged = monitor.convergence_round is not None
-    broadcasts_total = sum(entry.broadcasts for entry in monitor.log)
-    broadcasts = monitor.broadcasts_to_convergence if converged else broadcasts_total
+    total = monitor.totals()
+    # Counted up to convergence: what was sent in the rounds before the agreed round.
+    upto = monitor.totals(monitor.convergence_round) if converged else total
     net = medium.counts()
 
     assignments = []
@@ -201,12 +201,16 @@ def run_one(spec: RunSpec) -> RunResult:
                 monitor.convergence_round * sc.algorithm.round_s if converged else None
             ),
             "rounds": monitor.rounds,
-            "broadcasts": broadcasts,
-            "broadcasts_total": broadcasts_total,
-            "messages_full": broadcasts_total,
-            "message_bytes": message_bytes,
-            "bytes_sent": broadcasts * message_bytes,
-            "bytes_sent_total": int(net["bytes_sent"]),
+            "broadcasts": upto["broadcasts"],
+            "broadcasts_total": total["broadcasts"],
+            "digests": upto["digests"],
+            "digests_total": total["digests"],
+            "messages_full": total["broadcasts"],
+            "messages_digest": total["digests"],
+            "message_bytes": sizes.full,
+            "digest_bytes": sizes.digest,
+            "bytes_sent": upto["bytes"],
+            "bytes_sent_total": total["bytes"],
             "receptions": int(net["receptions"]),
             "drops_range": int(net["drops_range"]),
             "drops_loss": int(net["drops_loss"]),
@@ -239,6 +243,7 @@ def run_one(spec: RunSpec) -> RunResult:
             "run_id": run_id,
             "round": r,
             "broadcasts": entry.broadcasts,
+            "digests": entry.digests,
             "changed_agents": entry.changed_agents,
         }
         for r, entry in enumerate(monitor.log)

@@ -21,7 +21,7 @@ from pydantic import (
     model_validator,
 )
 
-from edcbba.core.policy import POLICIES
+from edcbba.core.policy import PROTOCOLS, make_protocol, parse_protocol
 
 
 class ScenarioError(ValueError):
@@ -105,6 +105,9 @@ class AlgorithmConfig(_Strict):
     """Which protocol, in which execution mode, with which limits."""
 
     protocol: str = "ed-cbba"
+    params: dict[str, Any] = Field(
+        default_factory=dict, description="the protocol's own parameters (edcbba protocols)"
+    )
     mode: Literal["sync"] = "sync"
     bundle_size: PositiveInt = 2
     discount_per_s: NonNegativeFloat = 0.01
@@ -121,9 +124,18 @@ class AlgorithmConfig(_Strict):
     @field_validator("protocol")
     @classmethod
     def _known_protocol(cls, value: str) -> str:
-        if value not in POLICIES:
-            raise ValueError(f"unknown protocol; allowed: {', '.join(sorted(POLICIES))}")
+        name, _ = parse_protocol(value)
+        if name not in PROTOCOLS:
+            raise ValueError(f"unknown protocol; allowed: {', '.join(sorted(PROTOCOLS))}")
         return value
+
+    @model_validator(mode="after")
+    def _protocol_params(self) -> AlgorithmConfig:
+        try:
+            make_protocol(self.protocol, self.params)
+        except (ValueError, TypeError) as exc:
+            raise ValueError(f"algorithm.params: {exc}") from None
+        return self
 
     @model_validator(mode="after")
     def _rounds_given(self) -> AlgorithmConfig:

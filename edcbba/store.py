@@ -41,13 +41,14 @@ TABLES = ("runs", "assignments", "worlds", "rounds")
 COLUMNS = {
     "assignments": ["run_id", "agent", "order", "task", "bid"],
     "worlds": ["run_id", "kind", "id", "x", "y"],
-    "rounds": ["run_id", "round", "broadcasts", "changed_agents"],
+    "rounds": ["run_id", "round", "broadcasts", "digests", "changed_agents"],
 }
 
 
 _INT = (
     "replicate seed n_agents n_tasks bundle_size convergence_round rounds broadcasts "
-    "broadcasts_total messages_full message_bytes bytes_sent bytes_sent_total receptions "
+    "broadcasts_total digests digests_total messages_full messages_digest message_bytes "
+    "digest_bytes bytes_sent bytes_sent_total receptions "
     "drops_range drops_loss assigned_tasks n_min conflicts disagreements unassigned_claims "
     "diameter round_bound"
 ).split()

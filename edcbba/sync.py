@@ -21,11 +21,12 @@ import numpy as np
 import simpy
 
 from edcbba.core.bundle import build_bundle, release_outbid
-from edcbba.core.consensus import apply_messages_batch
+from edcbba.core.consensus import apply_messages_batch, would_change
 from edcbba.core.convergence import team_converged
-from edcbba.core.policy import SendPolicy
+from edcbba.core.policy import Observation, Protocol, Send
 from edcbba.core.score import TimeDiscountedReward
 from edcbba.core.state import TeamState
+from edcbba.messages import MessageSizes, state_digest
 from netsim import Delivery, Radio
 
 
@@ -34,6 +35,8 @@ class RoundLog:
     """What the monitor saw in one round."""
 
     broadcasts: int = 0
+    digests: int = 0
+    bytes_sent: int = 0
     changed_agents: int = 0
 
 
@@ -43,7 +46,6 @@ class SyncMonitor:
 
     Attributes:
         convergence_round: the first round whose start state satisfies the oracle.
-        broadcasts_to_convergence: broadcasts sent in the rounds before it.
         rounds: the round at whose start the run ended.
     """
 
@@ -53,7 +55,6 @@ class SyncMonitor:
     max_rounds: int
     fixed_rounds: int | None = None
     convergence_round: int | None = None
-    broadcasts_to_convergence: int | None = None
     rounds: int = 0
     log: list[RoundLog] = field(default_factory=list)
     _quiet: int = 0
@@ -68,7 +69,6 @@ class SyncMonitor:
             team.winning_bids, team.winners, team.agents
         ):
             self.convergence_round = r
-            self.broadcasts_to_convergence = sum(entry.broadcasts for entry in self.log[:-1])
         self.rounds = r
         return (
             (self.termination == "oracle" and self.convergence_round is not None)
@@ -77,9 +77,21 @@ class SyncMonitor:
             or r >= self.max_rounds
         )
 
-    def count_broadcasts(self, n: int) -> None:
-        """Agents broadcast ``n`` frames in the current round."""
-        self.log[-1].broadcasts += n
+    def count_sent(self, full: int, digests: int, bytes_sent: int) -> None:
+        """Frames the agents put on the air in the current round."""
+        entry = self.log[-1]
+        entry.broadcasts += full
+        entry.digests += digests
+        entry.bytes_sent += bytes_sent
+
+    def totals(self, upto: int | None = None) -> dict[str, int]:
+        """Full broadcasts, digests and bytes sent in the rounds before ``upto`` (all if None)."""
+        entries = self.log if upto is None else self.log[:upto]
+        return {
+            "broadcasts": sum(e.broadcasts for e in entries),
+            "digests": sum(e.digests for e in entries),
+            "bytes": sum(e.bytes_sent for e in entries),
+        }
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,11 +105,21 @@ class StateMessage:
 
     snapshot: tuple[np.ndarray, np.ndarray, np.ndarray]
     sender: int
+    round_index: int
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(y_k, z_k, s_k) of the sender."""
         bids, winners, stamps = self.snapshot
         return bids[self.sender], winners[self.sender], stamps[self.sender]
+
+
+@dataclass(frozen=True, slots=True)
+class DigestMessage:
+    """A digest beacon: the hash of the sender's (y, z) when it was sent."""
+
+    sender: int
+    digest: int
+    round_index: int
 
 
 def _gather(batch: list[Delivery]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -109,19 +131,81 @@ def _gather(batch: list[Delivery]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return tuple(np.stack([r[n] for r in rows]) for n in range(3))  # type: ignore[return-value]
 
 
-def apply_arrived(team: TeamState, arrived: Sequence[list[Delivery]]) -> None:
-    """Consensus phase: each agent applies its deliveries in order, batched over agents.
+@dataclass
+class SentHistory:
+    """Each agent's last two full broadcasts, to test what a neighbour had received."""
 
-    Step q applies every agent's q-th delivery at once; an agent's deliveries stay in
+    n_agents: int
+    last: list[StateMessage | None] = field(init=False)
+    previous: list[StateMessage | None] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.last = [None] * self.n_agents
+        self.previous = [None] * self.n_agents
+
+    def record(self, message: StateMessage) -> None:
+        """An agent broadcast ``message``."""
+        self.previous[message.sender] = self.last[message.sender]
+        self.last[message.sender] = message
+
+    def before(self, agent: int, round_index: int) -> StateMessage | None:
+        """The agent's last full broadcast made in a round before ``round_index``."""
+        for message in (self.last[agent], self.previous[agent]):
+            if message is not None and message.round_index < round_index:
+                return message
+        return None
+
+
+def _stale_senders(batch: list[Delivery], history: SentHistory) -> np.ndarray:
+    """Per delivery: does the sender's message show it missed the receiver's last broadcast?
+
+    The sender built its message after applying what reached it in earlier rounds; if
+    the receiver's last broadcast from before then would still change the sender's view,
+    that broadcast did not reach it.
+    """
+    pairs = [(n, history.before(d.receiver, d.payload.round_index)) for n, d in enumerate(batch)]
+    pairs = [(n, mine) for n, mine in pairs if mine is not None]
+    stale = np.zeros(len(batch), dtype=bool)
+    if not pairs:
+        return stale
+    theirs = [batch[n].payload.arrays() for n, _ in pairs]
+    ours = [mine.arrays() for _, mine in pairs]
+    moved = would_change(
+        np.array([batch[n].sender for n, _ in pairs]),
+        np.array([batch[n].receiver for n, _ in pairs]),
+        np.stack([t[0] for t in theirs]),
+        np.stack([t[1] for t in theirs]),
+        np.stack([t[2] for t in theirs]),
+        np.stack([o[0] for o in ours]),
+        np.stack([o[1] for o in ours]),
+        np.stack([o[2] for o in ours]),
+    )
+    stale[[n for n, _ in pairs]] = moved
+    return stale
+
+
+def apply_arrived(
+    team: TeamState, arrived: Sequence[list[Delivery]], history: SentHistory | None = None
+) -> np.ndarray:
+    """Consensus phase: each agent applies its full messages in order, batched over agents.
+
+    Step q applies every agent's q-th message at once; an agent's messages stay in
     sender order, and each step is followed by the release of the agents it changed,
     as if each agent applied its messages one by one.
+
+    Returns:
+        Per agent: whether a message it applied showed a stale neighbour (only when
+        ``history`` is given; all False otherwise).
     """
+    stale = np.zeros(len(team.agents), dtype=bool)
     depth = max((len(d) for d in arrived), default=0)
     for q in range(depth):
         batch = [d[q] for d in arrived if len(d) > q]
         receivers = np.fromiter((m.receiver for m in batch), dtype=np.int64, count=len(batch))
         senders = np.fromiter((m.sender for m in batch), dtype=np.int64, count=len(batch))
         bids_k, winners_k, stamps_k = _gather(batch)
+        if history is not None:
+            stale[receivers[_stale_senders(batch, history)]] = True
         touched = apply_messages_batch(
             team.winning_bids,
             team.winners,
@@ -135,6 +219,7 @@ def apply_arrived(team: TeamState, arrived: Sequence[list[Delivery]]) -> None:
         )
         for receiver in touched:
             release_outbid(team.agents[receiver])
+    return stale
 
 
 def sync_team(
@@ -142,22 +227,32 @@ def sync_team(
     team: TeamState,
     radios: Sequence[Radio],
     score: TimeDiscountedReward,
-    policies: Sequence[SendPolicy],
+    policies: Sequence[Protocol],
     bundle_size: int,
     round_s: float,
-    message_bytes: int,
+    sizes: MessageSizes,
     monitor: SyncMonitor,
 ):
     """The team in lock-step rounds: consensus, bundles, oracle, sends, wait."""
     n_agents = len(team.agents)
+    evidence = policies[0].uses_evidence
+    history = SentHistory(n_agents) if evidence else None
     last_bids, last_winners = team.winning_bids.copy(), team.winners.copy()
     round_index = 0
     while True:
+        stale = np.zeros(n_agents, dtype=bool)
+        mismatch = np.zeros(n_agents, dtype=bool)
         if round_index == 0:
             dirty = np.ones(n_agents, dtype=bool)
+            digests_heard: list[list[DigestMessage]] = [[] for _ in range(n_agents)]
         else:
             bids_before, winners_before = team.winning_bids.copy(), team.winners.copy()
-            apply_arrived(team, [radio.take_arrived() for radio in radios])
+            arrived = [radio.take_arrived() for radio in radios]
+            full = [[d for d in a if isinstance(d.payload, StateMessage)] for a in arrived]
+            digests_heard = [
+                [d.payload for d in a if isinstance(d.payload, DigestMessage)] for a in arrived
+            ]
+            stale = apply_arrived(team, full, history)
             dirty = np.any(team.winning_bids != bids_before, axis=1) | np.any(
                 team.winners != winners_before, axis=1
             )
@@ -170,16 +265,32 @@ def sync_team(
         if changed.any():
             # New arrays, never mutated: sent payloads may keep views of their rows.
             last_bids, last_winners = team.winning_bids.copy(), team.winners.copy()
+        for i, heard in enumerate(digests_heard):
+            if heard:
+                own = state_digest(team.winning_bids[i], team.winners[i])
+                mismatch[i] = any(m.digest != own for m in heard)
         if monitor.close_round(int(np.count_nonzero(changed))):
             return
-        sent = 0
+        full_sent = digests_sent = bytes_sent = 0
         snapshot = None
         for i, radio in enumerate(radios):
-            if policies[i].should_send(bool(changed[i]), round_index):
+            action = policies[i].decide(
+                Observation(round_index, bool(changed[i]), bool(stale[i]), bool(mismatch[i]))
+            )
+            if action == Send.FULL:
                 if snapshot is None:
                     snapshot = (last_bids, last_winners, team.timestamps.copy())
-                radio.send(StateMessage(snapshot, i), message_bytes)
-                sent += 1
-        monitor.count_broadcasts(sent)
+                message = StateMessage(snapshot, i, round_index)
+                radio.send(message, sizes.full)
+                if history is not None:
+                    history.record(message)
+                full_sent += 1
+                bytes_sent += sizes.full
+            elif action == Send.DIGEST:
+                digest = state_digest(team.winning_bids[i], team.winners[i])
+                radio.send(DigestMessage(i, digest, round_index), sizes.digest)
+                digests_sent += 1
+                bytes_sent += sizes.digest
+        monitor.count_sent(full_sent, digests_sent, bytes_sent)
         yield env.timeout(round_s)
         round_index += 1

@@ -239,6 +239,65 @@ def _merge_timestamps(
     state.timestamps[sender] = received_s
 
 
+def decide_batch(
+    receivers: np.ndarray,
+    senders: np.ndarray,
+    bids_i: np.ndarray,
+    winners_i: np.ndarray,
+    stamps_i: np.ndarray,
+    bids_k: np.ndarray,
+    winners_k: np.ndarray,
+    stamps_k: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The table for B messages at once, on the entries where the two views differ.
+
+    Row b: ``receivers[b]`` holding (``bids_i[b]``, ``winners_i[b]``, ``stamps_i[b]``)
+    receives the message of ``senders[b]``. Entries on which the two views agree leave
+    or update to the same values, so they are skipped.
+
+    Returns:
+        ``(rows, tasks, actions)``: the differing entries and the action on each.
+    """
+    n_agents = stamps_i.shape[1]
+    rows, tasks = np.nonzero((winners_k != winners_i) | (bids_k != bids_i))
+    if rows.size == 0:
+        return rows, tasks, np.zeros(0, dtype=np.int8)
+    zk, zi = winners_k[rows, tasks], winners_i[rows, tasks]
+    base = rows * n_agents
+    zk_flat = base + np.where(zk == NO_WINNER, 0, zk)
+    zi_flat = base + np.where(zi == NO_WINNER, 0, zi)
+    sk, si = stamps_k.reshape(-1), stamps_i.reshape(-1)
+    actions = decide_elements(
+        receivers[rows], senders[rows], bids_i[rows, tasks], zi, bids_k[rows, tasks], zk,
+        sk[zk_flat], si[zk_flat], sk[zi_flat], si[zi_flat],
+    )  # fmt: skip
+    return rows, tasks, actions
+
+
+def would_change(
+    receivers: np.ndarray,
+    senders: np.ndarray,
+    bids_i: np.ndarray,
+    winners_i: np.ndarray,
+    stamps_i: np.ndarray,
+    bids_k: np.ndarray,
+    winners_k: np.ndarray,
+    stamps_k: np.ndarray,
+) -> np.ndarray:
+    """Per row: would the receiver's winners or bids change on this message? (B,) bool."""
+    rows, tasks, actions = decide_batch(
+        receivers, senders, bids_i, winners_i, stamps_i, bids_k, winners_k, stamps_k
+    )
+    out = np.zeros(receivers.shape[0], dtype=bool)
+    update = actions == UPDATE
+    reset = actions == RESET
+    # An update to equal values cannot happen here (only differing entries are decided);
+    # a reset of an entry that is already empty changes nothing.
+    moved = update | (reset & ((winners_i[rows, tasks] != NO_WINNER) | (bids_i[rows, tasks] != 0)))
+    out[rows[moved]] = True
+    return out
+
+
 def apply_messages_batch(
     bids: np.ndarray,
     winners: np.ndarray,
@@ -272,34 +331,22 @@ def apply_messages_batch(
         The receivers whose winning bids or winners changed: only they can have a task
         to release (every other view is as consistent as before the message).
     """
-    n_agents = stamps.shape[1]
-    touched = np.zeros(0, dtype=receivers.dtype)
     bids_i = bids[receivers]
     winners_i = winners[receivers]
     stamps_i = stamps[receivers]
-    # Only entries on which the two views differ can change: equal ones leave, or update
-    # to the same values. Decide those alone, as flat (message, task) cases.
-    rows, tasks = np.nonzero((winners_k != winners_i) | (bids_k != bids_i))
+    touched = np.zeros(0, dtype=receivers.dtype)
+    rows, tasks, actions = decide_batch(
+        receivers, senders, bids_i, winners_i, stamps_i, bids_k, winners_k, stamps_k
+    )
     if rows.size:
-        zk, zi = winners_k[rows, tasks], winners_i[rows, tasks]
-        yk, yi = bids_k[rows, tasks], bids_i[rows, tasks]
-        base = rows * n_agents
-        zk_flat = base + np.where(zk == NO_WINNER, 0, zk)
-        zi_flat = base + np.where(zi == NO_WINNER, 0, zi)
-        sk, si = stamps_k.reshape(-1), stamps_i.reshape(-1)
-        actions = decide_elements(
-            receivers[rows], senders[rows], yi, zi, yk, zk,
-            sk[zk_flat], si[zk_flat], sk[zi_flat], si[zi_flat],
-        )  # fmt: skip
         update, reset = actions == UPDATE, actions == RESET
-        bids_i[rows[update], tasks[update]] = yk[update]
-        winners_i[rows[update], tasks[update]] = zk[update]
+        bids_i[rows[update], tasks[update]] = bids_k[rows[update], tasks[update]]
+        winners_i[rows[update], tasks[update]] = winners_k[rows[update], tasks[update]]
         bids_i[rows[reset], tasks[reset]] = 0.0
         winners_i[rows[reset], tasks[reset]] = NO_WINNER
         bids[receivers] = bids_i
         winners[receivers] = winners_i
-        changed_rows = np.unique(rows[update | reset])
-        touched = receivers[changed_rows]
+        touched = receivers[np.unique(rows[update | reset])]
     batch = np.arange(receivers.shape[0])
     merged = np.maximum(stamps_i, stamps_k)
     merged[batch, receivers] = stamps_i[batch, receivers]
