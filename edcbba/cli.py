@@ -144,6 +144,19 @@ def run(
 
 
 @app.command()
+def protocols() -> None:
+    """List every protocol, one a line: its name, its parameters, what it does."""
+    from edcbba.core.policy import PROTOCOLS, protocol_parameters
+
+    for name, cls in PROTOCOLS.items():
+        params = protocol_parameters(name)
+        shown = ", ".join(f"{k}={v!r}" for k, v in params.items()) or "-"
+        console.print(
+            f"{name}  [{shown}]  {cls.summary}", markup=False, highlight=False, soft_wrap=True
+        )
+
+
+@app.command()
 def report(
     results: Path = typer.Argument(..., help="results folder written by 'edcbba run'"),
     out: Path | None = typer.Option(None, "--out", help="where to write [default: RESULTS]"),

@@ -91,6 +91,10 @@ class MessageSizes:
     digest: int
 
     @classmethod
-    def measure(cls, n_tasks: int, n_agents: int) -> MessageSizes:
-        """Sizes measured from the encodings."""
-        return cls(state_message_bytes(n_tasks, n_agents), digest_message_bytes())
+    def measure(cls, n_tasks: int, n_agents: int, with_neighbours: bool = False) -> MessageSizes:
+        """Sizes measured from the encodings; ``with_neighbours`` appends the sender's
+        neighbour set as a bitmap (ceil(N_a / 8) bytes) to each full message."""
+        full = state_message_bytes(n_tasks, n_agents)
+        if with_neighbours:
+            full += len(np.packbits(np.zeros(n_agents, dtype=bool)).tobytes())
+        return cls(full, digest_message_bytes())

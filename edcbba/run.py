@@ -115,7 +115,9 @@ def simulate(spec: RunSpec) -> tuple[World, list[AgentState], SyncMonitor, Mediu
         fixed_rounds=algo.rounds,
     )
     policies = [make_protocol(algo.protocol, algo.params) for _ in range(world.n_agents)]
-    sizes = MessageSizes.measure(world.n_tasks, world.n_agents)
+    sizes = MessageSizes.measure(
+        world.n_tasks, world.n_agents, with_neighbours=policies[0].uses_pruning
+    )
     radios = [medium.radio(i) for i in range(world.n_agents)]
     process = env.process(
         sync_team(

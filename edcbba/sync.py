@@ -106,6 +106,7 @@ class StateMessage:
     snapshot: tuple[np.ndarray, np.ndarray, np.ndarray]
     sender: int
     round_index: int
+    neighbours: np.ndarray | None = None
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(y_k, z_k, s_k) of the sender."""
@@ -185,7 +186,10 @@ def _stale_senders(batch: list[Delivery], history: SentHistory) -> np.ndarray:
 
 
 def apply_arrived(
-    team: TeamState, arrived: Sequence[list[Delivery]], history: SentHistory | None = None
+    team: TeamState,
+    arrived: Sequence[list[Delivery]],
+    history: SentHistory | None = None,
+    causes: list[list[Delivery]] | None = None,
 ) -> np.ndarray:
     """Consensus phase: each agent applies its full messages in order, batched over agents.
 
@@ -195,7 +199,8 @@ def apply_arrived(
 
     Returns:
         Per agent: whether a message it applied showed a stale neighbour (only when
-        ``history`` is given; all False otherwise).
+        ``history`` is given; all False otherwise). If ``causes`` is given, the
+        deliveries that changed each agent's view are appended to ``causes[agent]``.
     """
     stale = np.zeros(len(team.agents), dtype=bool)
     depth = max((len(d) for d in arrived), default=0)
@@ -219,7 +224,47 @@ def apply_arrived(
         )
         for receiver in touched:
             release_outbid(team.agents[receiver])
+        if causes is not None and touched.size:
+            by_receiver = {m.receiver: m for m in batch}
+            for receiver in touched:
+                causes[receiver].append(by_receiver[int(receiver)])
     return stale
+
+
+def _covered_relays(
+    team: TeamState,
+    changed: np.ndarray,
+    last_bids: np.ndarray,
+    last_winners: np.ndarray,
+    causes: list[list[Delivery]],
+    heard: np.ndarray,
+) -> np.ndarray:
+    """Per agent: changed only by adopting others' broadcasts that all its neighbours heard.
+
+    Own bids (tasks the agent holds or held) always count as news. Otherwise the change
+    came from the messages in ``causes``; it is covered if every neighbour the agent
+    knows of is a neighbour (by that sender's own report) of every one of those senders.
+    """
+    covered = np.zeros(len(team.agents), dtype=bool)
+    for i in np.flatnonzero(changed):
+        senders = causes[i]
+        if not senders:
+            continue
+        mine = (team.winners[i] == i) | (last_winners[i] == i)
+        moved = (team.winners[i] != last_winners[i]) | (team.winning_bids[i] != last_bids[i])
+        if np.any(mine & moved):
+            continue
+        known = heard[i].copy()
+        for message in senders:
+            known[message.sender] = False
+        ok = True
+        for message in senders:
+            reported = message.payload.neighbours
+            if reported is None or np.any(known & ~reported):
+                ok = False
+                break
+        covered[i] = ok
+    return covered
 
 
 def sync_team(
@@ -237,6 +282,9 @@ def sync_team(
     n_agents = len(team.agents)
     evidence = policies[0].uses_evidence
     history = SentHistory(n_agents) if evidence else None
+    pruning = policies[0].uses_pruning
+    # heard[i, k]: agent i has received something from k, so knows k as a neighbour.
+    heard = np.zeros((n_agents, n_agents), dtype=bool)
     last_bids, last_winners = team.winning_bids.copy(), team.winners.copy()
     round_index = 0
     while True:
@@ -252,7 +300,11 @@ def sync_team(
             digests_heard = [
                 [d.payload for d in a if isinstance(d.payload, DigestMessage)] for a in arrived
             ]
-            stale = apply_arrived(team, full, history)
+            if pruning:
+                for i, deliveries in enumerate(arrived):
+                    heard[i, [d.sender for d in deliveries]] = True
+            causes: list[list[Delivery]] = [[] for _ in range(n_agents)]
+            stale = apply_arrived(team, full, history, causes if pruning else None)
             dirty = np.any(team.winning_bids != bids_before, axis=1) | np.any(
                 team.winners != winners_before, axis=1
             )
@@ -262,25 +314,38 @@ def sync_team(
         changed = np.any(team.winning_bids != last_bids, axis=1) | np.any(
             team.winners != last_winners, axis=1
         )
+        covered = (
+            _covered_relays(team, changed, last_bids, last_winners, causes, heard)
+            if pruning and round_index > 0
+            else np.zeros(n_agents, dtype=bool)
+        )
         if changed.any():
             # New arrays, never mutated: sent payloads may keep views of their rows.
             last_bids, last_winners = team.winning_bids.copy(), team.winners.copy()
-        for i, heard in enumerate(digests_heard):
-            if heard:
+        for i, beacons in enumerate(digests_heard):
+            if beacons:
                 own = state_digest(team.winning_bids[i], team.winners[i])
-                mismatch[i] = any(m.digest != own for m in heard)
+                mismatch[i] = any(m.digest != own for m in beacons)
         if monitor.close_round(int(np.count_nonzero(changed))):
             return
         full_sent = digests_sent = bytes_sent = 0
         snapshot = None
         for i, radio in enumerate(radios):
             action = policies[i].decide(
-                Observation(round_index, bool(changed[i]), bool(stale[i]), bool(mismatch[i]))
+                Observation(
+                    round_index,
+                    bool(changed[i]),
+                    bool(stale[i]),
+                    bool(mismatch[i]),
+                    bool(covered[i]),
+                )
             )
             if action == Send.FULL:
                 if snapshot is None:
                     snapshot = (last_bids, last_winners, team.timestamps.copy())
-                message = StateMessage(snapshot, i, round_index)
+                message = StateMessage(
+                    snapshot, i, round_index, heard[i].copy() if pruning else None
+                )
                 radio.send(message, sizes.full)
                 if history is not None:
                     history.record(message)

@@ -48,12 +48,16 @@ class Observation:
             received what this agent last broadcast (that information would still
             change the sender's view).
         digest_mismatch: a digest it just received differs from its own state's.
+        covered_relay: it changed only by adopting what some neighbours broadcast, and
+            every neighbour it knows of is a neighbour of each of them (so, barring
+            loss, already has it): the self-pruning rule of flooding.
     """
 
     round_index: int
     changed: bool
     stale_neighbour: bool = False
     digest_mismatch: bool = False
+    covered_relay: bool = False
 
 
 @dataclass
@@ -65,6 +69,11 @@ class Protocol:
     #: Whether the glue must compute stale-neighbour evidence / handle digests.
     uses_evidence: ClassVar[bool] = False
     uses_digests: ClassVar[bool] = False
+
+    @property
+    def uses_pruning(self) -> bool:
+        """Whether the glue must track neighbourhoods and compute ``covered_relay``."""
+        return bool(getattr(self, "prune_relays", False))
 
     def decide(self, obs: Observation) -> Send:
         """What to send now."""
@@ -138,13 +147,15 @@ class DigestTrickle(Protocol):
 
     name: ClassVar[str] = "ed-cbba-digest"
     summary: ClassVar[str] = (
-        "ED-CBBA + repair on stale evidence + hash-of-(y, z) beacons, interval doubling "
-        "from min_interval to max_interval while nothing changes; mismatch -> full state"
+        "ED-CBBA + repeat on stale evidence + (y, z)-hash beacons every min..max_interval "
+        "rounds (doubling while quiet; mismatch -> full state) + skip relays all "
+        "neighbours already heard (prune_relays)"
     )
     uses_evidence: ClassVar[bool] = True
     uses_digests: ClassVar[bool] = True
     min_interval: int = 1
     max_interval: int = 8
+    prune_relays: bool = True
     _interval: int = field(default=1, repr=False)
     _next_beacon: int = field(default=0, repr=False)
     _last_full: int = field(default=-(10**9), repr=False)
@@ -159,12 +170,20 @@ class DigestTrickle(Protocol):
                 f"max_interval = {self.max_interval}: must be >= min_interval "
                 f"({self.min_interval})"
             )
+        if not isinstance(self.prune_relays, bool):
+            raise ValueError(f"prune_relays = {self.prune_relays!r}: must be true or false")
         self._interval = self.min_interval
 
     def decide(self, obs: Observation) -> Send:  # noqa: D102
         r = obs.round_index
         repair = obs.stale_neighbour or (obs.digest_mismatch and self._last_full < r - 1)
-        if obs.changed or repair:
+        news = obs.changed and not (self.prune_relays and obs.covered_relay)
+        if obs.changed and not news:
+            # Nothing to add for the neighbours, but something moved: beacon soon, so
+            # that a neighbour which lost the original message shows it.
+            self._interval = self.min_interval
+            self._next_beacon = r + self._interval
+        if news or repair:
             self._last_full = r
             # Something moved: listen closely again.
             self._interval = self.min_interval

@@ -1,0 +1,111 @@
+"""Send policies: each protocol's rule, its parameters, and the protocol string form."""
+
+from __future__ import annotations
+
+import pytest
+
+from edcbba.core.policy import (
+    PROTOCOLS,
+    Observation,
+    Send,
+    make_protocol,
+    parse_protocol,
+    protocol_parameters,
+)
+
+
+def obs(r, changed=False, stale=False, mismatch=False, covered=False):
+    return Observation(r, changed, stale, mismatch, covered)
+
+
+def test_cbba_always_and_ed_cbba_on_change_only():
+    cbba, ed = make_protocol("cbba"), make_protocol("ed-cbba")
+    assert [cbba.decide(obs(r)) for r in range(3)] == [Send.FULL] * 3
+    assert ed.decide(obs(0, changed=True)) == Send.FULL
+    assert ed.decide(obs(1)) == Send.NOTHING
+    # Plain ED-CBBA ignores evidence of a stale neighbour: that is its weakness.
+    assert ed.decide(obs(2, stale=True, mismatch=True)) == Send.NOTHING
+
+
+def test_stale_variant_repeats_on_evidence():
+    p = make_protocol("ed-cbba-stale")
+    assert p.decide(obs(0)) == Send.NOTHING
+    assert p.decide(obs(1, stale=True)) == Send.FULL
+    assert p.decide(obs(2, changed=True)) == Send.FULL
+
+
+def test_heartbeat_fills_silences_of_its_period():
+    p = make_protocol("ed-cbba-heartbeat(period_rounds=3)")
+    sent = [p.decide(obs(r, changed=(r == 0))) for r in range(10)]
+    assert [r for r, s in enumerate(sent) if s == Send.FULL] == [0, 3, 6, 9]
+    p = make_protocol("ed-cbba-heartbeat", {"period_rounds": 4})
+    sent = [p.decide(obs(r, changed=r in (0, 2))) for r in range(8)]
+    assert [r for r, s in enumerate(sent) if s == Send.FULL] == [0, 2, 6]
+
+
+def test_digest_beacons_back_off_and_reset_on_change():
+    p = make_protocol("ed-cbba-digest(min_interval=1, max_interval=4)")
+    actions = [p.decide(obs(r, changed=(r == 0))) for r in range(16)]
+    assert actions[0] == Send.FULL
+    beacons = [r for r, a in enumerate(actions) if a == Send.DIGEST]
+    # Intervals 1, 2, 4, 4, ... after the change at round 0.
+    assert beacons == [1, 3, 7, 11, 15]
+    assert p.decide(obs(16, changed=True)) == Send.FULL
+    assert p.decide(obs(17)) == Send.DIGEST
+
+
+def test_digest_mismatch_and_stale_evidence_trigger_full_state():
+    p = make_protocol("ed-cbba-digest")
+    assert p.decide(obs(0, changed=True)) == Send.FULL
+    # A mismatch right after sending the full state needs no second one.
+    assert p.decide(obs(1, mismatch=True)) != Send.FULL
+    assert p.decide(obs(5, mismatch=True)) == Send.FULL
+    assert p.decide(obs(9, stale=True)) == Send.FULL
+
+
+def test_pruned_relay_is_not_sent_but_shortens_the_beacon_interval():
+    p = make_protocol("ed-cbba-digest(max_interval=8)")
+    for r in range(12):
+        p.decide(obs(r, changed=(r == 0)))
+    # Covered relay: nothing new for the neighbours, but listen closely again.
+    assert p.decide(obs(12, changed=True, covered=True)) == Send.NOTHING
+    assert p.decide(obs(13)) == Send.DIGEST
+    unpruned = make_protocol("ed-cbba-digest(prune_relays=False)")
+    assert unpruned.decide(obs(0, changed=True, covered=True)) == Send.FULL
+
+
+@pytest.mark.parametrize(
+    ("text", "name", "params"),
+    [
+        ("cbba", "cbba", {}),
+        ("ed-cbba-heartbeat(period_rounds=10)", "ed-cbba-heartbeat", {"period_rounds": 10}),
+        (" ed-cbba-digest( max_interval=4, prune_relays=False ) ", "ed-cbba-digest",
+         {"max_interval": 4, "prune_relays": False}),
+    ],
+)  # fmt: skip
+def test_protocol_strings(text, name, params):
+    assert parse_protocol(text) == (name, params)
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        ("nope", "unknown"),
+        ("ed-cbba-heartbeat(period=3)", "no parameter 'period'"),
+        ("ed-cbba-heartbeat(period_rounds=0)", "period_rounds = 0"),
+        ("ed-cbba-digest(min_interval=4, max_interval=2)", "max_interval = 2"),
+        ("ed-cbba-heartbeat(3)", "key=value"),
+        ("ed-cbba-heartbeat(period_rounds=os.system)", "literal"),
+    ],
+)
+def test_bad_protocols_name_the_problem(text, fragment):
+    with pytest.raises(ValueError, match=None) as err:
+        make_protocol(text)
+    assert fragment in str(err.value)
+
+
+def test_every_protocol_lists_its_parameters():
+    assert protocol_parameters("ed-cbba-heartbeat") == {"period_rounds": 3}
+    assert protocol_parameters("cbba") == {}
+    for name, cls in PROTOCOLS.items():
+        assert cls.summary and cls.name == name

@@ -1,0 +1,89 @@
+"""The loss-robust protocols on lossy and ideal channels, against plain ED-CBBA and CBBA."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from edcbba.core.policy import PROTOCOLS
+from edcbba.messages import digest_message_bytes, state_digest, state_message_bytes
+from edcbba.run import RunSpec, run_one
+from tests.conftest import scenario
+
+
+def _spec(protocol: str, replicate: int, p: float, n_agents=12, n_tasks=30, k=3) -> RunSpec:
+    sc = scenario(
+        f"""
+seed: 31
+world: {{agents: {{count: {n_agents}, placement: chained}}, tasks: {{count: {n_tasks}}}}}
+algorithm: {{protocol: "{protocol}", bundle_size: {k}, max_rounds: 600}}
+channel: {{range_m: 10, loss: {{model: {"bernoulli" if p else "none"}, p: {p}}}}}
+"""
+    )
+    return RunSpec(sc, replicate)
+
+
+def test_digest_protocol_converges_where_plain_ed_cbba_stalls():
+    rows = {
+        protocol: [run_one(_spec(protocol, r, 0.4)).run for r in range(12)]
+        for protocol in ("cbba", "ed-cbba", "ed-cbba-digest")
+    }
+    robust = rows["ed-cbba-digest"]
+    assert all(r["converged"] and r["conflicts"] == 0 for r in robust)
+    assert sum(r["converged"] for r in rows["ed-cbba"]) < 12  # it does stall: seen, not hidden
+    cbba_full = sum(r["broadcasts_total"] for r in rows["cbba"])
+    robust_full = sum(r["broadcasts_total"] for r in robust)
+    assert robust_full < 0.6 * cbba_full
+    cbba_bytes = sum(r["bytes_sent_total"] for r in rows["cbba"])
+    assert sum(r["bytes_sent_total"] for r in robust) < 0.6 * cbba_bytes
+    # Bytes are counted per kind: full messages (with the neighbour bitmap) plus digests.
+    for r in robust:
+        assert r["bytes_sent_total"] == (
+            r["broadcasts_total"] * r["message_bytes"] + r["digests_total"] * r["digest_bytes"]
+        )
+        assert r["message_bytes"] == state_message_bytes(30, 12) + 2
+
+
+@pytest.mark.parametrize("protocol", sorted(PROTOCOLS))
+@pytest.mark.parametrize("k", [1, 3])
+def test_on_the_ideal_channel_every_protocol_allocates_as_cbba(protocol, k):
+    for replicate in range(3):
+        base = run_one(_spec("cbba", replicate, 0.0, k=k))
+        other = run_one(_spec(protocol, replicate, 0.0, k=k))
+        strip = lambda rows: [(a["agent"], a["task"], a["bid"]) for a in rows]  # noqa: E731
+        assert strip(other.assignments) == strip(base.assignments)
+        if protocol == "ed-cbba-digest":
+            # Pruned relays: a neighbour that merges differently may need one more round.
+            assert other.run["convergence_round"] <= base.run["convergence_round"] + 2
+        else:
+            assert other.run["convergence_round"] == base.run["convergence_round"]
+
+
+def test_digest_encoding():
+    y, z = np.array([1.0, 2.0]), np.array([0, -1])
+    assert state_digest(y, z) == state_digest(y.copy(), z.copy())
+    assert state_digest(y, z) != state_digest(y, np.array([1, -1]))
+    assert digest_message_bytes() == 11
+
+
+def test_protocols_command_lists_each_protocol_on_one_line():
+    out = subprocess.run(
+        [sys.executable, "-m", "edcbba", "protocols"], capture_output=True, text=True, check=True
+    ).stdout.strip().splitlines()
+    assert [line.split()[0] for line in out] == list(PROTOCOLS)
+    heartbeat = next(line for line in out if line.startswith("ed-cbba-heartbeat "))
+    assert "period_rounds=3" in heartbeat
+
+
+def test_bad_protocol_parameter_in_a_scenario_exits_2(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text('algorithm: {protocol: "ed-cbba-heartbeat(period=3)"}')
+    proc = subprocess.run(
+        [sys.executable, "-m", "edcbba", "validate", str(path)], capture_output=True, text=True
+    )
+    assert proc.returncode == 2
+    assert "algorithm" in proc.stderr and "period" in proc.stderr
+    assert "Traceback" not in proc.stderr
