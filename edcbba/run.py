@@ -20,10 +20,11 @@ from edcbba.core.policy import make_protocol
 from edcbba.core.score import TimeDiscountedReward, World
 from edcbba.core.state import NO_WINNER, AgentState, TeamState
 from edcbba.messages import MessageSizes
-from edcbba.scenario import ChannelSettings, Scenario
+from edcbba.scenario import Scenario
+from edcbba.asyncmode import AsyncMonitor, AsyncSummary, run_async
 from edcbba.sync import SyncMonitor, sync_team
 from edcbba.world import make_world
-from netsim import ChannelConfig, LossConfig, Medium
+from netsim import Medium
 
 #: Purposes of the random streams of a replicate, in spawn order. New ones go at the end.
 STREAMS = ("agents", "tasks", "channel", "algorithm")
@@ -72,53 +73,54 @@ def replicate_streams(seed: int, replicate: int) -> dict[str, np.random.Generato
     }
 
 
-def channel_config(cfg: ChannelSettings) -> ChannelConfig:
-    """The medium's own configuration from the scenario's channel section."""
-    loss = cfg.loss
-    return ChannelConfig(
-        range_m=cfg.range_m,
-        bitrate_bps=cfg.bitrate_bps,
-        preamble_s=cfg.preamble_s,
-        propagation_speed_mps=cfg.propagation_speed_mps,
-        loss=LossConfig(
-            model=loss.model,
-            p=loss.p,
-            p_good_to_bad=loss.p_good_to_bad,
-            p_bad_to_good=loss.p_bad_to_good,
-            loss_good=loss.loss_good,
-            loss_bad=loss.loss_bad,
-        ),
-    )
-
-
 def _diameter(graph: nx.Graph) -> int | None:
     if graph.number_of_nodes() == 0 or not nx.is_connected(graph):
         return None
     return int(nx.diameter(graph))
 
 
-def simulate(spec: RunSpec) -> tuple[World, list[AgentState], SyncMonitor, Medium, MessageSizes]:
+def simulate(
+    spec: RunSpec,
+) -> tuple[World, list[AgentState], SyncMonitor | AsyncSummary, Medium, MessageSizes]:
     """Run the simulation of ``spec`` and return its final state (for tests and tools)."""
     sc = spec.scenario
     algo = sc.algorithm
     streams = replicate_streams(sc.seed, spec.replicate)
     world = make_world(sc.world, algo.discount_per_s, streams["agents"], streams["tasks"])
     env = simpy.Environment()
-    medium = Medium(env, channel_config(sc.channel), world.agent_positions_m, streams["channel"])
+    medium = Medium(env, sc.channel_config, world.agent_positions_m, streams["channel"])
     score = TimeDiscountedReward(world)
     team = TeamState.initial(world.n_agents, world.n_tasks)
-    monitor = SyncMonitor(
-        team,
-        termination=algo.termination,
-        quiet_rounds=algo.quiet_rounds or world.n_agents,
-        max_rounds=algo.max_rounds,
-        fixed_rounds=algo.rounds,
-    )
+    quiet_rounds = algo.quiet_rounds or world.n_agents
     policies = [make_protocol(algo.protocol, algo.params) for _ in range(world.n_agents)]
     sizes = MessageSizes.measure(
         world.n_tasks, world.n_agents, with_neighbours=policies[0].uses_pruning
     )
     radios = [medium.radio(i) for i in range(world.n_agents)]
+    if algo.mode == "async":
+        monitor = AsyncMonitor(
+            env,
+            team,
+            termination=algo.termination,
+            quiet_s=quiet_rounds * algo.round_s,
+            max_s=algo.max_rounds * algo.round_s,
+            fixed_s=algo.rounds * algo.round_s if algo.rounds else None,
+        )
+        channel = sc.channel_config
+        frame_s = medium.airtime_s(sizes.full) + channel.range_m / channel.propagation_speed_mps
+        run_async(
+            env, team, radios, score, policies, algo.bundle_size, algo.round_s,
+            algo.min_interval_s, frame_s, sizes, monitor,
+        )  # fmt: skip
+        return world, team.agents, AsyncSummary(monitor, algo.round_s, env.now), medium, sizes
+    monitor = SyncMonitor(
+        team,
+        termination=algo.termination,
+        quiet_rounds=quiet_rounds,
+        max_rounds=algo.max_rounds,
+        fixed_rounds=algo.rounds,
+        round_s=algo.round_s,
+    )
     process = env.process(
         sync_team(
             env, team, radios, score, policies, algo.bundle_size, algo.round_s, sizes, monitor,
@@ -131,6 +133,7 @@ def simulate(spec: RunSpec) -> tuple[World, list[AgentState], SyncMonitor, Mediu
 def spec_columns(spec: RunSpec) -> dict[str, Any]:
     """Identifiers and parameters of a run: the leading columns of its row."""
     sc = spec.scenario
+    channel = sc.channel_config
     row: dict[str, Any] = {
         "run_id": spec.run_id,
         "scenario": sc.name,
@@ -141,10 +144,13 @@ def spec_columns(spec: RunSpec) -> dict[str, Any]:
         "n_agents": sc.world.agents.count,
         "n_tasks": sc.world.tasks.count,
         "bundle_size": sc.algorithm.bundle_size,
-        "range_m": sc.channel.range_m,
-        "bitrate_bps": sc.channel.bitrate_bps,
-        "loss_model": sc.channel.loss.model,
-        "loss_p": sc.channel.loss.p,
+        "range_m": channel.range_m,
+        "bitrate_bps": channel.bitrate_bps,
+        "loss_model": channel.loss.model,
+        "loss_p": channel.loss.p,
+        "loss_mean": channel.loss.mean_loss(),
+        "reception": channel.reception,
+        "mac": channel.mac.kind,
     }
     # The swept values as the schema resolved them (a YAML 0 for a float key is 0.0).
     row.update({key: _resolved(sc, key) for key, _ in spec.swept})
@@ -152,9 +158,25 @@ def spec_columns(spec: RunSpec) -> dict[str, Any]:
 
 
 def _resolved(scenario: Scenario, dotted: str) -> Any:
+    parts = dotted.split(".")
     node: Any = scenario
+    if parts[0] == "channel":
+        # As the medium sees it (preset and defaults applied), where it is a field there.
+        node, parts = scenario.channel_config, parts[1:]
+    for part in parts:
+        if isinstance(node, dict):
+            node = node.get(part)
+        elif hasattr(node, part):
+            node = getattr(node, part)
+        else:
+            return _raw(scenario, dotted)
+    return node
+
+
+def _raw(scenario: Scenario, dotted: str) -> Any:
+    node: Any = scenario.model_dump()
     for part in dotted.split("."):
-        node = getattr(node, part)
+        node = node.get(part) if isinstance(node, dict) else None
     return node
 
 
@@ -199,9 +221,7 @@ def run_one(spec: RunSpec) -> RunResult:
         {
             "converged": converged,
             "convergence_round": monitor.convergence_round,
-            "convergence_time_s": (
-                monitor.convergence_round * sc.algorithm.round_s if converged else None
-            ),
+            "convergence_time_s": monitor.convergence_time_s,
             "rounds": monitor.rounds,
             "broadcasts": upto["broadcasts"],
             "broadcasts_total": total["broadcasts"],
@@ -213,10 +233,12 @@ def run_one(spec: RunSpec) -> RunResult:
             "digest_bytes": sizes.digest,
             "bytes_sent": upto["bytes"],
             "bytes_sent_total": total["bytes"],
+            "transmissions": int(net["transmissions"]),
+            "frames": int(net.get("frames", net["transmissions"])),
             "receptions": int(net["receptions"]),
-            "drops_range": int(net["drops_range"]),
-            "drops_loss": int(net["drops_loss"]),
+            **{key: int(value) for key, value in net.items() if key.startswith("drops_")},
             "airtime_s": float(net["airtime_s"]),
+            "busy_fraction": float(net.get("busy_fraction", 0.0)),
             "total_score": float(sum(score.path_score(s.index, s.path) for s in states)),
             "total_distance_m": float(sum(score.path_length_m(s.index, s.path) for s in states)),
             "assigned_tasks": len(held),

@@ -22,6 +22,7 @@ from pydantic import (
 )
 
 from edcbba.core.policy import PROTOCOLS, make_protocol, parse_protocol
+from netsim import ChannelConfig, ChannelConfigError, channel_config_from_mapping
 
 
 class ScenarioError(ValueError):
@@ -108,7 +109,10 @@ class AlgorithmConfig(_Strict):
     params: dict[str, Any] = Field(
         default_factory=dict, description="the protocol's own parameters (edcbba protocols)"
     )
-    mode: Literal["sync"] = "sync"
+    mode: Literal["sync", "async"] = "sync"
+    min_interval_s: PositiveFloat = Field(
+        default=0.05, description="async mode: shortest time between two sends of an agent"
+    )
     bundle_size: PositiveInt = 2
     discount_per_s: NonNegativeFloat = 0.01
     round_s: PositiveFloat = 1.0
@@ -144,25 +148,13 @@ class AlgorithmConfig(_Strict):
         return self
 
 
-class LossSettings(_Strict):
-    """Per-link packet loss."""
-
-    model: Literal["none", "bernoulli", "gilbert_elliott"] = "none"
-    p: Annotated[float, Field(ge=0, lt=1)] = 0.0
-    p_good_to_bad: Probability = 0.0
-    p_bad_to_good: Annotated[float, Field(gt=0, le=1)] = 1.0
-    loss_good: Probability = 0.0
-    loss_bad: Probability = 1.0
-
-
-class ChannelSettings(_Strict):
-    """The radio channel, first level: unit disk, airtime, propagation delay, loss."""
-
-    range_m: PositiveFloat = 10.0
-    bitrate_bps: PositiveFloat = 250_000.0
-    preamble_s: NonNegativeFloat = 0.0
-    propagation_speed_mps: PositiveFloat = 299_792_458.0
-    loss: LossSettings = LossSettings()
+def _check_channel(value: dict[str, Any]) -> dict[str, Any]:
+    """The channel section is validated by netsim itself, the one owner of its keys."""
+    try:
+        channel_config_from_mapping(value)
+    except ChannelConfigError as exc:
+        raise ValueError(str(exc)) from None
+    return value
 
 
 #: Keys that describe the batch rather than a run, so they cannot be swept.
@@ -177,8 +169,22 @@ class Scenario(_Strict):
     replicates: PositiveInt = 1
     world: WorldConfig = WorldConfig()
     algorithm: AlgorithmConfig = AlgorithmConfig()
-    channel: ChannelSettings = ChannelSettings()
+    channel: dict[str, Any] = Field(
+        default_factory=dict,
+        description="the radio channel; keys, presets and defaults are netsim's "
+        "(netsim.channel_config_from_mapping)",
+    )
     sweep: dict[str, list[Any]] = Field(default_factory=dict)
+
+    @field_validator("channel")
+    @classmethod
+    def _channel_valid(cls, value: dict[str, Any]) -> dict[str, Any]:
+        return _check_channel(value)
+
+    @property
+    def channel_config(self) -> ChannelConfig:
+        """The medium's configuration: the preset, if any, with the given keys over it."""
+        return channel_config_from_mapping(self.channel)
 
     @field_validator("sweep")
     @classmethod
@@ -218,7 +224,14 @@ def _set_dotted(data: dict[str, Any], key: str) -> dict[str, Any]:
     """The dict that holds the last part of a dotted key; error if any part is unknown."""
     node: Any = data
     parts = key.split(".")
+    # Open sections: their keys are checked by their owners (netsim, the protocol).
+    open_section = parts[0] == "channel" or parts[:2] == ["algorithm", "params"]
     for depth, part in enumerate(parts):
+        if open_section and isinstance(node, dict) and part not in node and depth > 0:
+            if depth < len(parts) - 1:
+                node[part] = {}
+            else:
+                return node
         if not isinstance(node, dict) or part not in node:
             known = ", ".join(sorted(node)) if isinstance(node, dict) else "none"
             where = ".".join(parts[:depth]) or "the top level"
@@ -236,6 +249,9 @@ def _format_validation(exc: ValidationError, prefix: str = "", swept: dict | Non
         loc = ".".join(str(p) for p in err["loc"] if not str(p).startswith("function-"))
         key = prefix + loc if loc else "scenario"
         msg = err["msg"].removeprefix("Value error, ")
+        if msg.startswith("channel."):
+            lines.append(msg)
+            continue
         if err["type"] == "extra_forbidden":
             lines.append(f"{key}: unknown key (value {err['input']!r})")
         elif err["type"] == "missing":

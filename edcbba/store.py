@@ -49,14 +49,17 @@ _INT = (
     "replicate seed n_agents n_tasks bundle_size convergence_round rounds broadcasts "
     "broadcasts_total digests digests_total messages_full messages_digest message_bytes "
     "digest_bytes bytes_sent bytes_sent_total receptions "
-    "drops_range drops_loss assigned_tasks n_min conflicts disagreements unassigned_claims "
+    "transmissions frames drops_range drops_loss drops_collision drops_half_duplex "
+    "drops_sensitivity drops_sinr drops_mac_give_up drops_superseded "
+    "assigned_tasks n_min conflicts disagreements unassigned_claims "
     "diameter round_bound"
 ).split()
 _FLOAT = (
-    "range_m bitrate_bps loss_p convergence_time_s airtime_s total_score total_distance_m "
+    "range_m bitrate_bps loss_p loss_mean busy_fraction convergence_time_s airtime_s "
+    "total_score total_distance_m "
     "wall_time_s"
 ).split()
-_TEXT = "run_id scenario protocol mode loss_model error error_details".split()
+_TEXT = "run_id scenario protocol mode loss_model reception mac error error_details".split()
 #: Column types of runs.parquet: nullable, so that a failed run's empty measures and a
 #: chunk of all-empty values give the same types whichever worker wrote the chunk.
 RUN_DTYPES = {

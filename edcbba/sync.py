@@ -77,6 +77,14 @@ class SyncMonitor:
             or r >= self.max_rounds
         )
 
+    round_s: float = 1.0
+
+    @property
+    def convergence_time_s(self) -> float | None:
+        """Start of the first agreed round."""
+        r = self.convergence_round
+        return None if r is None else r * self.round_s
+
     def count_sent(self, full: int, digests: int, bytes_sent: int) -> None:
         """Frames the agents put on the air in the current round."""
         entry = self.log[-1]

@@ -51,6 +51,8 @@ class Observation:
         covered_relay: it changed only by adopting what some neighbours broadcast, and
             every neighbour it knows of is a neighbour of each of them (so, barring
             loss, already has it): the self-pruning rule of flooding.
+        rebroadcast: the consensus rules ask for a rebroadcast. Always true in sync mode
+            (CBBA sends every round); in async mode, ACBBA's table decides.
     """
 
     round_index: int
@@ -58,6 +60,7 @@ class Observation:
     stale_neighbour: bool = False
     digest_mismatch: bool = False
     covered_relay: bool = False
+    rebroadcast: bool = True
 
 
 @dataclass
@@ -79,6 +82,11 @@ class Protocol:
         """What to send now."""
         raise NotImplementedError
 
+    def next_decision(self) -> int | None:
+        """The round at which this agent wants to decide again even if nothing arrives
+        (its timers, in async mode); None if it only reacts to messages."""
+        return None
+
 
 @dataclass
 class AlwaysSend(Protocol):
@@ -88,7 +96,10 @@ class AlwaysSend(Protocol):
     summary: ClassVar[str] = "CBBA: every agent broadcasts its full state every round"
 
     def decide(self, obs: Observation) -> Send:  # noqa: D102
-        return Send.FULL
+        return Send.FULL if obs.rebroadcast or obs.changed else Send.NOTHING
+
+    def next_decision(self) -> int | None:  # noqa: D102
+        return None
 
 
 @dataclass
@@ -139,6 +150,9 @@ class Heartbeat(Protocol):
             self._last_full = obs.round_index
             return Send.FULL
         return Send.NOTHING
+
+    def next_decision(self) -> int | None:  # noqa: D102
+        return self._last_full + self.period_rounds
 
 
 @dataclass
@@ -194,6 +208,9 @@ class DigestTrickle(Protocol):
             self._next_beacon = r + self._interval
             return Send.DIGEST
         return Send.NOTHING
+
+    def next_decision(self) -> int | None:  # noqa: D102
+        return self._next_beacon
 
 
 PROTOCOLS: dict[str, type[Protocol]] = {

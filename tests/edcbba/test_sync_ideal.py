@@ -28,7 +28,8 @@ algorithm: {{protocol: {protocol}, bundle_size: {k}{extra}}}
 
 def _with(spec: RunSpec, **channel) -> RunSpec:
     sc = spec.scenario
-    return RunSpec(sc.model_copy(update={"channel": sc.channel.model_copy(update=channel)}), spec.replicate)
+    merged = {**sc.model_dump(), "channel": {**sc.channel, **channel}}
+    return RunSpec(type(sc).model_validate(merged), spec.replicate)
 
 
 CASES = [(k, r, n_t) for k in (1, 2, 3, 4) for r in range(6) for n_t in (12, 30)]
@@ -123,9 +124,7 @@ def test_late_messages_wait_for_the_next_round():
 
 
 def test_lossy_cbba_still_converges_and_failures_are_real():
-    from edcbba.scenario import LossSettings
-
-    loss = LossSettings(model="bernoulli", p=0.3)
+    loss = {"model": "bernoulli", "p": 0.3}
     rows = [
         run_one(_with(_spec("cbba", 2, r, n_agents=10, n_tasks=20), loss=loss)).run
         for r in range(10)

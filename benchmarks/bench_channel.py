@@ -1,0 +1,76 @@
+"""Channel speed: delivered packets per wall-clock second, collisions and CSMA on.
+
+Layouts: "in range" puts every node within 5 m (one collision domain); "realistic"
+spreads nodes uniformly over a square sized for a mean degree of about 10 at the
+Wi-Fi preset's 51.5 m range (hidden terminals, spatial reuse). Traffic: each node
+sends Poisson 100-byte messages at 20 per second ("poisson") or is saturated (sends
+again as soon as its radio is idle). Channel: the wifi-6mbps preset (802.11 DCF,
+SINR reception, log-distance) and the same with unit-disk reception.
+Usage: python benchmarks/bench_channel.py [--sim-s SECONDS]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+import simpy
+
+from netsim import Medium, channel_config_from_mapping
+
+
+def run(n, layout, traffic, reception, sim_s, seed=1):
+    mapping = {"preset": "wifi-6mbps"}
+    if reception != "sinr":
+        mapping["reception"] = reception
+    config = channel_config_from_mapping(mapping)
+    rng = np.random.default_rng(seed)
+    side = 5.0 if layout == "in range" else 51.46 * math.sqrt(math.pi * n / 10.0)
+    positions = rng.uniform(0.0, side, (n, 2))
+    env = simpy.Environment()
+    medium = Medium(env, config, positions, np.random.default_rng(seed))
+    traffic_rng = np.random.default_rng(seed + 1)
+
+    def saturated(node):
+        radio = medium.radio(node)
+        while True:
+            radio.send(node, 100)
+            yield radio.when_idle()
+
+    def poisson():
+        while True:
+            yield env.timeout(traffic_rng.exponential(1.0 / (20.0 * n)))
+            medium.radio(int(traffic_rng.integers(n))).send(None, 100)
+
+    if traffic == "saturated":
+        for node in range(n):
+            env.process(saturated(node))
+    else:
+        env.process(poisson())
+    started = time.perf_counter()
+    env.run(until=sim_s)
+    wall = time.perf_counter() - started
+    c = medium.counts()
+    return c["receptions"] / wall, c["frames"] / wall, c, wall
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--sim-s", type=float, default=0.5)
+    args = parser.parse_args()
+    print(f"{'nodes':>5} {'layout':10} {'traffic':10} {'rx':9} {'deliv/s':>9} "
+          f"{'frames/s':>9} {'busy':>5} {'wall s':>7}")
+    for n in (50, 200):
+        for layout in ("in range", "realistic"):
+            for traffic in ("poisson", "saturated"):
+                for reception in ("sinr", "unit_disk"):
+                    sim_s = args.sim_s if traffic == "saturated" else 4 * args.sim_s
+                    dps, fps, c, wall = run(n, layout, traffic, reception, sim_s)
+                    print(f"{n:5d} {layout:10} {traffic:10} {reception:9} {dps:9.0f} "
+                          f"{fps:9.0f} {c['busy_fraction']:5.2f} {wall:7.2f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,187 @@
+"""Asynchronous consensus: the ACBBA decision rules (Johnson, Ponda, Choi & How 2011).
+
+In asynchronous mode a timestamp belongs to a task, not to an agent: ``bid_times[j]`` is
+when the winning bid on task j was made (or when the entry was last reset). Receiver i,
+sender k, task j; m and n are other agents. Each cell says what to do with the entry
+(update to the sender's (y, z, t), leave it, reset it, or leave it and re-stamp it) and
+whether the receiver should rebroadcast.
+
+The table implemented, row by row (U update, L leave, R rebroadcast, NR none; "y>" means
+the sender's bid wins, equal bids going to the lower agent index as everywhere in this
+project, so "y=" never arises; t compares t_kj with t_ij):
+
+| z_kj | z_ij | action |
+|---|---|---|
+| k | i | y> -> U&R; else leave, re-stamp own bid now, R |
+| k | k | t> -> U&R; else L&NR |
+| k | m | y> -> U&R; y< and t> -> U&R; y< and t<= -> L&R |
+| k | none | U&R |
+| i | i | L&NR |
+| i | k | reset (stamped now) & R |
+| i | m | L&R |
+| i | none | L&R (own empty entry restamped now) |
+| m | i | y> -> U&R; else leave, re-stamp own bid now, R |
+| m | k | U&R |
+| m | m | t> -> U&R; t= -> L&NR; t< -> L&R |
+| m | n | y> and t>= -> U&R; y< and t> -> U&R; y< and t<= -> L&R; y> and t< -> L&R |
+| m | none | U&R |
+| none | i | L&R |
+| none | k | U&R |
+| none | m | t> -> U&R; else L&NR |
+| none | none | L&NR |
+
+Choices where the two public implementations the reference was rebuilt from disagree:
+row (m, m) with an older incoming time rebroadcasts (L&R), since the sender evidently
+missed newer information; rows (k, m) and (m, n) use the winner-first reading above.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from edcbba.core.consensus import NOBODY, OTHER, RECEIVER, SENDER, _classify
+from edcbba.core.state import NO_WINNER
+
+LEAVE, UPDATE, RESET, RESTAMP = 0, 1, 2, 3
+
+
+def acbba_action(
+    z_kj: int, z_ij: int, same_other: bool, outbid: bool, newer: bool, same_time: bool
+) -> tuple[int, bool]:
+    """One cell of the ACBBA table: (action, rebroadcast).
+
+    Args:
+        z_kj: whom the sender names: SENDER, RECEIVER, NOBODY or OTHER.
+        z_ij: whom the receiver names.
+        same_other: both name the same other agent.
+        outbid: the sender's bid wins (equal bids to the lower agent index).
+        newer: t_kj > t_ij.
+        same_time: t_kj == t_ij.
+    """
+    if z_kj == SENDER:
+        if z_ij == RECEIVER:
+            return (UPDATE, True) if outbid else (RESTAMP, True)
+        if z_ij == SENDER:
+            return (UPDATE, True) if newer else (LEAVE, False)
+        if z_ij == OTHER:
+            if outbid or newer:
+                return UPDATE, True
+            return LEAVE, True
+        return UPDATE, True
+    if z_kj == RECEIVER:
+        if z_ij == RECEIVER:
+            return LEAVE, False
+        if z_ij == SENDER:
+            return RESET, True
+        if z_ij == OTHER:
+            return LEAVE, True
+        return RESTAMP, True
+    if z_kj == OTHER:
+        if z_ij == RECEIVER:
+            return (UPDATE, True) if outbid else (RESTAMP, True)
+        if z_ij == SENDER:
+            return UPDATE, True
+        if z_ij == OTHER and same_other:
+            if newer:
+                return UPDATE, True
+            return (LEAVE, False) if same_time else (LEAVE, True)
+        if z_ij == OTHER:
+            if outbid and (newer or same_time):
+                return UPDATE, True
+            if not outbid and newer:
+                return UPDATE, True
+            return LEAVE, True
+        return UPDATE, True
+    # z_kj none
+    if z_ij == RECEIVER:
+        return LEAVE, True
+    if z_ij == SENDER:
+        return UPDATE, True
+    if z_ij == OTHER:
+        return (UPDATE, True) if newer else (LEAVE, False)
+    return LEAVE, False
+
+
+def _compile() -> tuple[np.ndarray, np.ndarray]:
+    actions = np.zeros((4, 4, 2, 2, 2, 2), dtype=np.int8)
+    rebroadcast = np.zeros((4, 4, 2, 2, 2, 2), dtype=bool)
+    for index in itertools.product(range(4), range(4), *([(0, 1)] * 4)):
+        zk, zi, *flags = index
+        actions[index], rebroadcast[index] = acbba_action(zk, zi, *(bool(f) for f in flags))
+    return actions.reshape(-1), rebroadcast.reshape(-1)
+
+
+_ACTIONS, _REBROADCAST = _compile()
+
+
+def acbba_decide(
+    receiver: int,
+    sender: int,
+    bids_i: np.ndarray,
+    winners_i: np.ndarray,
+    times_i: np.ndarray,
+    bids_k: np.ndarray,
+    winners_k: np.ndarray,
+    times_k: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per task: the ACBBA action and whether it calls for a rebroadcast."""
+    zk_cls = _classify(winners_k, receiver, sender)
+    zi_cls = _classify(winners_i, receiver, sender)
+    outbid = (bids_k > bids_i) | ((bids_k == bids_i) & (winners_k < winners_i))
+    index = zk_cls * 4 + zi_cls
+    index = index * 2 + (winners_k == winners_i)
+    index = index * 2 + outbid
+    index = index * 2 + (times_k > times_i)
+    index = index * 2 + (times_k == times_i)
+    return _ACTIONS[index], _REBROADCAST[index]
+
+
+def acbba_apply(
+    index: int,
+    bids: np.ndarray,
+    winners: np.ndarray,
+    times: np.ndarray,
+    sender: int,
+    bids_k: np.ndarray,
+    winners_k: np.ndarray,
+    times_k: np.ndarray,
+    now_s: float,
+) -> tuple[bool, bool]:
+    """Merge one message into an agent's (y, z, t), in place.
+
+    Returns:
+        ``(changed, rebroadcast)``: whether y or z changed, and whether any cell asked
+        for a rebroadcast.
+    """
+    actions, rebroadcast = acbba_decide(
+        index, sender, bids, winners, times, bids_k, winners_k, times_k
+    )
+    before_bids, before_winners = bids.copy(), winners.copy()
+    update = actions == UPDATE
+    bids[update] = bids_k[update]
+    winners[update] = winners_k[update]
+    times[update] = times_k[update]
+    reset = actions == RESET
+    bids[reset] = 0.0
+    winners[reset] = NO_WINNER
+    times[reset] = now_s
+    times[actions == RESTAMP] = now_s
+    changed = not (np.array_equal(bids, before_bids) and np.array_equal(winners, before_winners))
+    return changed, bool(rebroadcast.any())
+
+
+__all__ = [
+    "LEAVE",
+    "NOBODY",
+    "OTHER",
+    "RECEIVER",
+    "RESET",
+    "RESTAMP",
+    "SENDER",
+    "UPDATE",
+    "acbba_action",
+    "acbba_apply",
+    "acbba_decide",
+]
