@@ -275,6 +275,8 @@ def write_report(folder: str | Path, out: str | Path | None = None) -> Path:
         f"runs (largest T / (N_min D) = "
         f"{(pairs['convergence_round_a'] / pairs['round_bound_a']).max():.2f}).",
         "",
+        _reading(pairs, summary_frame, windows_frame),
+        "",
         "## Which counting rule gives the paper's numbers",
         "",
         "The same runs, recounted as if each had ended after w rounds without any change "
@@ -325,3 +327,45 @@ def _closest_window(windows: pd.DataFrame) -> str:
         f"Closest to the paper's maxima: w = {window} quiet rounds (mean absolute "
         f"difference {error:.1f} percentage points over K)."
     )
+
+
+def _reading(pairs: pd.DataFrame, summary: pd.DataFrame, windows: pd.DataFrame) -> str:
+    """A plain-language reading of the comparison, with its numbers computed."""
+    stuck = pairs[~pairs["converged_a"].astype(bool) | ~pairs["converged_b"].astype(bool)]
+    conv_mean = summary["ours mean % (convergence)"].mean()
+    term_max = summary["ours max % (termination)"]
+    paper = summary["paper max %"]
+    lines = [
+        "## Reading",
+        "",
+        f"- Counted to convergence, ED-CBBA saves {conv_mean:.1f}% of CBBA's broadcasts on "
+        "average (before agreement almost every agent's bids or winners change in almost "
+        "every round, so almost every agent broadcasts under Eq. 6 too).",
+        f"- Counted to termination by the quiet rule (N_a silent rounds), it saves "
+        f"{term_max.min():.0f}-{term_max.max():.0f}% at most, "
+        f"{(term_max - paper).mean():+.0f} points from the paper's maxima: CBBA keeps "
+        "broadcasting through the quiet window, ED-CBBA is silent in it.",
+    ]
+    if not windows.empty:
+        errors = []
+        for window, by_w in windows.groupby("window"):
+            errors.append(
+                (float(np.mean(np.abs(by_w["max"] - by_w["bundle_size"].map(PAPER_MAX_REDUCTION)))),
+                 int(window))  # fmt: skip
+            )
+        error, window = min(errors)
+        lines.append(
+            f"- The paper's maxima come back when a run ends {window} rounds after the last "
+            f"change (within {error:.1f} points on average over K): its numbers match a "
+            "short fixed quiet window, not the count to agreement and not the N_a window."
+        )
+    both = int((~stuck["converged_a"].astype(bool) & ~stuck["converged_b"].astype(bool)).sum())
+    lines.append(
+        f"- {len(stuck)} of {len(pairs)} worlds did not reach agreement with one or both "
+        f"protocols ({both} with both): the per-agent timestamps of CBBA's table "
+        "tie in lock-step rounds, a stale winner entry then meets no rule that replaces "
+        "it, and the run either stays quiet in disagreement or cycles to the round cap."
+        if len(stuck)
+        else "- Every world reached agreement with both protocols."
+    )
+    return "\n".join(lines)

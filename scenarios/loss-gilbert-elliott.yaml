@@ -16,4 +16,10 @@ channel:
   loss: {model: gilbert_elliott, p_good_to_bad: 0.02778, p_bad_to_good: 0.25, loss_good: 0.0, loss_bad: 1.0}
 sweep:
   channel.loss.p_good_to_bad: [0.02778, 0.0625, 0.10714]   # mean loss 0.1, 0.2, 0.3
-  algorithm.protocol: [cbba, ed-cbba]
+  algorithm.protocol:
+    - cbba
+    - ed-cbba
+    - ed-cbba-stale
+    - ed-cbba-heartbeat(period_rounds=3)
+    - ed-cbba-heartbeat(period_rounds=10)
+    - ed-cbba-digest

@@ -1,0 +1,81 @@
+"""The asynchronous (ACBBA) decision rules: one case per row and branch, outcome inline."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from edcbba.core.acbba import LEAVE, RESET, RESTAMP, UPDATE, acbba_apply, acbba_decide
+from edcbba.core.state import NO_WINNER
+
+I, K, M, N = 0, 1, 2, 3
+NONE = NO_WINNER
+
+# (z_kj, z_ij, y_kj, y_ij, t_kj, t_ij, expected action, expected rebroadcast)
+CASES = {
+    "k,i: sender outbids -> U&R": (K, I, 9, 5, 1, 1, UPDATE, True),
+    "k,i: equal bids, k > i loses -> restamp own & R": (K, I, 5, 5, 1, 1, RESTAMP, True),
+    "k,i: sender lower -> restamp own & R": (K, I, 3, 5, 2, 1, RESTAMP, True),
+    "k,k: newer -> U&R": (K, K, 3, 5, 2, 1, UPDATE, True),
+    "k,k: same time -> L&NR": (K, K, 3, 3, 1, 1, LEAVE, False),
+    "k,k: older -> L&NR": (K, K, 9, 3, 1, 2, LEAVE, False),
+    "k,m: outbids -> U&R": (K, M, 9, 5, 1, 2, UPDATE, True),
+    "k,m: lower but newer -> U&R": (K, M, 3, 5, 2, 1, UPDATE, True),
+    "k,m: lower and not newer -> L&R": (K, M, 3, 5, 1, 1, LEAVE, True),
+    "k,none -> U&R": (K, NONE, 3, 0, 1, 1, UPDATE, True),
+    "i,i -> L&NR": (I, I, 5, 5, 1, 1, LEAVE, False),
+    "i,k -> reset & R": (I, K, 5, 5, 1, 1, RESET, True),
+    "i,m -> L&R": (I, M, 5, 6, 2, 1, LEAVE, True),
+    "i,none -> restamp empty & R": (I, NONE, 5, 0, 1, 1, RESTAMP, True),
+    "m,i: outbids -> U&R": (M, I, 9, 5, 1, 1, UPDATE, True),
+    "m,i: lower -> restamp own & R": (M, I, 3, 5, 2, 1, RESTAMP, True),
+    "m,k -> U&R": (M, K, 3, 5, 1, 2, UPDATE, True),
+    "m,m: newer -> U&R": (M, M, 3, 5, 2, 1, UPDATE, True),
+    "m,m: same time -> L&NR": (M, M, 5, 5, 1, 1, LEAVE, False),
+    "m,m: older -> L&R": (M, M, 9, 5, 1, 2, LEAVE, True),
+    "m,n: outbids, newer -> U&R": (M, N, 9, 5, 2, 1, UPDATE, True),
+    "m,n: outbids, same time -> U&R": (M, N, 9, 5, 1, 1, UPDATE, True),
+    "m,n: lower, newer -> U&R": (M, N, 3, 5, 2, 1, UPDATE, True),
+    "m,n: lower, not newer -> L&R": (M, N, 3, 5, 1, 1, LEAVE, True),
+    "m,n: outbids but older -> L&R": (M, N, 9, 5, 1, 2, LEAVE, True),
+    "m,none -> U&R": (M, NONE, 3, 0, 1, 1, UPDATE, True),
+    "none,i -> L&R": (NONE, I, 0, 5, 2, 1, LEAVE, True),
+    "none,k -> U&R": (NONE, K, 0, 5, 1, 2, UPDATE, True),
+    "none,m: newer -> U&R": (NONE, M, 0, 5, 2, 1, UPDATE, True),
+    "none,m: not newer -> L&NR": (NONE, M, 0, 5, 1, 1, LEAVE, False),
+    "none,none -> L&NR": (NONE, NONE, 0, 0, 1, 1, LEAVE, False),
+}
+
+
+@pytest.mark.parametrize("case", CASES.values(), ids=CASES.keys())
+def test_acbba_row(case):
+    zk, zi, yk, yi, tk, ti, action, rebroadcast = case
+    actions, asks = acbba_decide(
+        I, K,
+        np.array([float(yi)]), np.array([zi]), np.array([float(ti)]),
+        np.array([float(yk)]), np.array([zk]), np.array([float(tk)]),
+    )  # fmt: skip
+    assert int(actions[0]) == action
+    assert bool(asks[0]) == rebroadcast
+
+
+def test_apply_updates_resets_and_restamps():
+    bids = np.array([5.0, 5.0, 5.0])
+    winners = np.array([K, I, I])
+    times = np.array([1.0, 1.0, 1.0])
+    # Task 0: (k, k) newer -> update; task 1: (i... no, k says i) (i, i) -> leave;
+    # task 2: (k, i) sender outbids -> update.
+    changed, asks = acbba_apply(
+        I, bids, winners, times, K,
+        np.array([7.0, 5.0, 9.0]), np.array([K, I, K]), np.array([2.0, 1.0, 1.5]), 10.0,
+    )  # fmt: skip
+    assert changed and asks
+    assert bids.tolist() == [7.0, 5.0, 9.0]
+    assert winners.tolist() == [K, I, K]
+    assert times.tolist() == [2.0, 1.0, 1.5]
+    # Reset (i, k): the sender thinks the receiver wins, the receiver thinks the sender.
+    changed, _ = acbba_apply(
+        I, bids, winners, times, K,
+        np.array([7.0, 5.0, 9.0]), np.array([I, I, K]), np.array([2.0, 1.0, 1.5]), 11.0,
+    )  # fmt: skip
+    assert changed and winners[0] == NO_WINNER and bids[0] == 0.0 and times[0] == 11.0
