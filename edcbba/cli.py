@@ -161,13 +161,22 @@ def report(
     results: Path = typer.Argument(..., help="results folder written by 'edcbba run'"),
     out: Path | None = typer.Option(None, "--out", help="where to write [default: RESULTS]"),
 ) -> None:
-    """Draw the paper's figures and write REPORT.md for a results folder."""
+    """Figures and REPORT.md for a results folder.
+
+    A folder of CBBA and ED-CBBA runs on the ideal channel gets the paper's figures;
+    any other (more protocols, loss, MAC) gets a protocol comparison with CIs.
+    """
+    import pandas as pd
+
     from analysis.paper import write_report
+    from analysis.study import write_study_report
 
     if not (results / "runs.parquet").exists():
         _fail(f"RESULTS = {str(results)!r}: no runs.parquet there (not a results folder)")
+    runs = pd.read_parquet(results / "runs.parquet", columns=["protocol", "loss_p"])
+    paper = set(runs["protocol"]) <= {"cbba", "ed-cbba"} and (runs["loss_p"] == 0).all()
     try:
-        path = write_report(results, out)
+        path = write_report(results, out) if paper else write_study_report(results, out)
     except ValueError as exc:
         _fail(str(exc))
     console.print(f"wrote {path} and {path.parent / 'figures'}/")
