@@ -19,6 +19,8 @@ import pandas as pd  # noqa: E402
 
 from analysis.results import (  # noqa: E402
     Results,
+    markdown_table,
+    open_report,
     broadcasts_under_window,
     paired,
     reduction_percent,
@@ -187,22 +189,9 @@ def figure_broadcasts_per_round(results: Results, pairs: pd.DataFrame, path: Pat
 # Report -----------------------------------------------------------------------
 
 
-def _markdown(frame: pd.DataFrame, floatfmt: str = ".1f") -> str:
-    header = "| " + " | ".join(str(c) for c in frame.columns) + " |"
-    rule = "|" + "|".join("---" for _ in frame.columns) + "|"
-    lines = [header, rule]
-    for row in frame.to_dict("records"):
-        cells = [format(v, floatfmt) if isinstance(v, float) else str(v) for v in row.values()]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
 def write_report(folder: str | Path, out: str | Path | None = None) -> Path:
     """Draw the figures and write REPORT.md for a results folder; returns the report path."""
-    results = Results.load(folder)
-    out_dir = Path(out) if out is not None else results.folder
-    figures = out_dir / "figures"
-    figures.mkdir(parents=True, exist_ok=True)
+    results, out_dir, figures = open_report(folder, out)
     pairs = paired(results)
     if pairs.empty:
         raise ValueError(f"{folder}: needs runs of both cbba and ed-cbba on the same worlds")
@@ -264,7 +253,7 @@ def write_report(folder: str | Path, out: str | Path | None = None) -> Path:
         "winners and each task's winner holds it), and up to **termination** (the run's "
         "quiet rule: no agent's bids or winners changed for N_a rounds, the MIT-ACL rule).",
         "",
-        _markdown(summary_frame),
+        markdown_table(summary_frame),
         "",
         f"ED-CBBA's allocation equals CBBA's in {100 * pairs['same_allocation'].mean():.1f}% "
         f"of worlds; iteration counts to convergence are equal in "
@@ -283,7 +272,7 @@ def write_report(folder: str | Path, out: str | Path | None = None) -> Path:
         "(w = N_a is the termination rule above; convergence is w = 0 for ED-CBBA's silent "
         "tail):",
         "",
-        _markdown(
+        markdown_table(
             windows_frame.pivot(index="window", columns="bundle_size", values="max")
             .rename(columns=lambda k: f"K={k} max %")
             .reset_index()
@@ -307,7 +296,7 @@ def write_report(folder: str | Path, out: str | Path | None = None) -> Path:
         "",
         "## Per configuration",
         "",
-        _markdown(table),
+        markdown_table(table),
         "",
     ]
     report = out_dir / "REPORT.md"

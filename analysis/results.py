@@ -110,3 +110,23 @@ def broadcasts_under_window(rounds: pd.DataFrame, window: int) -> pd.Series:
 def reduction_percent(cbba: pd.Series, ed: pd.Series) -> float:
     """100 * (1 - mean(ED) / mean(CBBA)): the paper's percentage reduction."""
     return float(100.0 * (1.0 - ed.mean() / cbba.mean()))
+
+
+def open_report(folder: str | Path, out: str | Path | None) -> tuple[Results, Path, Path]:
+    """Load a results folder and make the report's figures folder (under ``out`` if given)."""
+    results = Results.load(folder)
+    out_dir = Path(out) if out is not None else results.folder
+    figures = out_dir / "figures"
+    figures.mkdir(parents=True, exist_ok=True)
+    return results, out_dir, figures
+
+
+def markdown_table(frame: pd.DataFrame, floatfmt: str = ".1f") -> str:
+    """A table as GitHub markdown; floats formatted with ``floatfmt``."""
+    header = "| " + " | ".join(str(c) for c in frame.columns) + " |"
+    rule = "|" + "|".join("---" for _ in frame.columns) + "|"
+    lines = [header, rule]
+    for row in frame.to_dict("records"):
+        cells = [format(v, floatfmt) if isinstance(v, float) else str(v) for v in row.values()]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)

@@ -17,7 +17,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy import stats  # noqa: E402
 
-from analysis.results import Results  # noqa: E402
+from analysis.results import markdown_table, open_report  # noqa: E402
 
 METRICS = [
     ("converged", "runs converged (%)", "rate"),
@@ -117,20 +117,9 @@ def _plot(table: pd.DataFrame, x: str, title: str, path: Path) -> None:
     plt.close(fig)
 
 
-def _markdown(frame: pd.DataFrame) -> str:
-    lines = ["| " + " | ".join(frame.columns) + " |", "|" + "---|" * len(frame.columns)]
-    for row in frame.to_dict("records"):
-        cells = [f"{v:.3g}" if isinstance(v, float) else str(v) for v in row.values()]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
 def write_study_report(folder: str | Path, out: str | Path | None = None) -> Path:
     """Figures and REPORT.md for a protocol comparison; returns the report's path."""
-    results = Results.load(folder)
-    out_dir = Path(out) if out is not None else results.folder
-    figures = out_dir / "figures"
-    figures.mkdir(parents=True, exist_ok=True)
+    results, out_dir, figures = open_report(folder, out)
     runs = results.runs
     swept = _swept(runs)
     x = swept[0] if swept else None
@@ -156,7 +145,7 @@ def write_study_report(folder: str | Path, out: str | Path | None = None) -> Pat
         "the runs that agreed. Full broadcasts carry (y, z, s); digests are counted apart "
         "and included in bytes.",
         "",
-        _markdown(shown),
+        markdown_table(shown, ".3g"),
         "",
         *[f"![{p}](figures/{p})" for p in drawn],
         "",
