@@ -168,8 +168,11 @@ def report(
     """
     import pandas as pd
 
-    from analysis.paper import write_report
-    from analysis.study import write_study_report
+    try:
+        from analysis.paper import write_report
+        from analysis.study import write_study_report
+    except ImportError as exc:
+        _fail(f"report needs the plotting extra ({exc.name} is missing): pip install 'edcbba[plot]'")
 
     if not (results / "runs.parquet").exists():
         _fail(f"RESULTS = {str(results)!r}: no runs.parquet there (not a results folder)")
@@ -194,7 +197,10 @@ def show(
     Where the scenario sweeps the protocol, every protocol is run on the same world and
     its broadcasts drawn; the allocation shown is the first protocol's.
     """
-    from analysis.allocation import draw_allocation
+    try:
+        from analysis.allocation import draw_allocation
+    except ImportError as exc:
+        _fail(f"show needs the plotting extra ({exc.name} is missing): pip install 'edcbba[plot]'")
     from edcbba.run import RunSpec, simulate
 
     try:

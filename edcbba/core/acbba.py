@@ -20,19 +20,23 @@ project, so "y=" never arises; t compares t_kj with t_ij):
 | i | k | reset (stamped now) & R |
 | i | m | L&R |
 | i | none | L&R (own empty entry restamped now) |
-| m | i | y> -> U&R; else leave, re-stamp own bid now, R |
+| m | i | y> and t>= -> U&R; y> and t< -> L&R; else leave, re-stamp own bid now, R |
 | m | k | U&R |
 | m | m | t> -> U&R; t= -> L&NR; t< -> L&R |
 | m | n | y> and t>= -> U&R; y< and t> -> U&R; y< and t<= -> L&R; y> and t< -> L&R |
-| m | none | U&R |
+| m | none | t> -> U&R; else L&R |
 | none | i | L&R |
 | none | k | U&R |
 | none | m | t> -> U&R; else L&NR |
 | none | none | L&NR |
 
-Choices where the two public implementations the reference was rebuilt from disagree:
-row (m, m) with an older incoming time rebroadcasts (L&R), since the sender evidently
-missed newer information; rows (k, m) and (m, n) use the winner-first reading above.
+Choices where the two public implementations the reference was rebuilt from disagree,
+or where the reference was found wanting: row (m, m) with an older incoming time
+rebroadcasts (L&R), since the sender evidently missed newer information; rows (k, m)
+and (m, n) use the winner-first reading above. Rows (m, i) and (m, none) compare times
+too: without that, a bid that m made and later released kept circulating with its old
+time and overrode newer entries forever (seen as endless message storms on 12-agent
+teams); a relayed claim older than the receiver's entry is now left, and rebroadcast.
 """
 
 from __future__ import annotations
@@ -80,7 +84,10 @@ def acbba_action(
         return RESTAMP, True
     if z_kj == OTHER:
         if z_ij == RECEIVER:
-            return (UPDATE, True) if outbid else (RESTAMP, True)
+            # A relayed bid of m older than our own: m may have released it since.
+            if outbid:
+                return (UPDATE, True) if (newer or same_time) else (LEAVE, True)
+            return RESTAMP, True
         if z_ij == SENDER:
             return UPDATE, True
         if z_ij == OTHER and same_other:
@@ -93,7 +100,8 @@ def acbba_action(
             if not outbid and newer:
                 return UPDATE, True
             return LEAVE, True
-        return UPDATE, True
+        # z_ij none: a relayed claim older than our empty entry is a released bid.
+        return (UPDATE, True) if newer else (LEAVE, True)
     # z_kj none
     if z_ij == RECEIVER:
         return LEAVE, True
