@@ -499,9 +499,13 @@ class Medium:
         # airtime + delay is summed first so that, for the farthest receiver,
         # arrival_s equals the event time SimPy computes (now + delay) bit for bit.
         delays_s = self._distances_m[sender, receivers] / self.config.propagation_speed_mps
+        # Element-wise float64 sums, the same as per element in Python; lists and
+        # tuple.__new__ because this runs once per receiver of every frame.
+        arrivals = (now + (airtime + delays_s)).tolist()
+        make = tuple.__new__
         deliveries = [
-            Delivery(sender, int(b), payload, size, now, now + (airtime + float(d)))
-            for b, d in zip(receivers, delays_s, strict=True)
+            make(Delivery, (sender, b, payload, size, now, t))
+            for b, t in zip(receivers.tolist(), arrivals, strict=True)
         ]
         # One event per frame, at the end of the frame at its farthest neighbour.
         # Nearer receivers get their frame in the same instant; their Delivery still
