@@ -266,6 +266,7 @@ def write_report(folder: str | Path, out: str | Path | None = None) -> Path:
         "",
         _reading(pairs, summary_frame, windows_frame),
         "",
+        *_tasks_section(pairs),
         "## Which counting rule gives the paper's numbers",
         "",
         "The same runs, recounted as if each had ended after w rounds without any change "
@@ -358,3 +359,31 @@ def _reading(pairs: pd.DataFrame, summary: pd.DataFrame, windows: pd.DataFrame) 
         else "- Every world reached agreement with both protocols."
     )
     return "\n".join(lines)
+
+
+def _tasks_section(pairs: pd.DataFrame) -> list[str]:
+    """Where the number of tasks was swept: the reduction per N_t, both counts."""
+    if pairs["n_tasks"].nunique() < 2:
+        return []
+    rows = []
+    for (n_tasks, k), group in pairs.groupby(["n_tasks", "bundle_size"]):
+        per_n = reduction_table(group)
+        rows.append(
+            {
+                "N_t": int(n_tasks),
+                "K": int(k),
+                "max % (termination)": per_n["reduction_termination"].max(),
+                "mean % (termination)": per_n["reduction_termination"].mean(),
+                "max % (convergence)": per_n["reduction_convergence"].max(),
+                "mean % (convergence)": per_n["reduction_convergence"].mean(),
+                "mean rounds to agreement": float(group["convergence_round_a"].mean()),
+            }
+        )
+    return [
+        "## How much the number of tasks matters",
+        "",
+        "The paper does not state N_t; per N_t and K, over the swept team sizes:",
+        "",
+        markdown_table(pd.DataFrame(rows)),
+        "",
+    ]

@@ -24,8 +24,8 @@ def small_study(tmp_path_factory):
     root = tmp_path_factory.mktemp("paper")
     spec = yaml.safe_load((ROOT / "scenarios" / "paper-ideal.yaml").read_text())
     spec.update(name="paper-smoke", replicates=2)
-    spec["world"]["tasks"]["count"] = 30
     spec["sweep"] = {
+        "world.tasks.count": [20, 30],
         "world.agents.count": [5, 10],
         "algorithm.bundle_size": [1, 4],
         "algorithm.protocol": ["cbba", "ed-cbba"],
@@ -46,6 +46,7 @@ def test_report_writes_figures_and_table(small_study):
     assert "| K | paper max %" in report
     assert "to convergence" in report and "termination" in report
     assert "Closest to the paper's maxima" in report
+    assert "How much the number of tasks matters" in report
     for name in (
         "fig3_broadcasts_per_round.png", "fig4-6_bundle_1.png", "fig4-6_bundle_4.png",
         "fig7_reduction_k4-8.png", "fig8_computation_time.png",
@@ -57,7 +58,7 @@ def test_pairs_share_worlds_and_allocations(small_study):
     _, out = small_study
     results = Results.load(out)
     pairs = paired(results)
-    assert len(pairs) == 2 * 2 * 2
+    assert len(pairs) == 2 * 2 * 2 * 2
     assert pairs["same_allocation"].all()
     assert (pairs["total_distance_m_a"] == pairs["total_distance_m_b"]).all()
 
