@@ -59,6 +59,7 @@ def delivery_ratio(mac: str, load: float, nodes: int, seconds: float, seed: int)
 
 
 def main() -> None:
+    """Measure, print and plot."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--nodes", type=int, default=20)
     parser.add_argument("--seconds", type=float, default=2.0)

@@ -19,9 +19,9 @@ import pandas as pd  # noqa: E402
 
 from analysis.results import (  # noqa: E402
     Results,
+    broadcasts_under_window,
     markdown_table,
     open_report,
-    broadcasts_under_window,
     paired,
     reduction_percent,
 )

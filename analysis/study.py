@@ -86,7 +86,7 @@ def summary(runs: pd.DataFrame, x: str | None, facet: str | None) -> pd.DataFram
         ok = group["converged"].astype(bool)
         rate, low, high = wilson(int(ok.sum()), len(group))
         row.update(runs=len(group), converged=100 * rate, conv_low=100 * low, conv_high=100 * high)
-        for metric, _, kind in METRICS[1:]:
+        for metric, _, _ in METRICS[1:]:
             source = group[ok] if metric in ("convergence_time_s", "broadcasts") else group
             row[metric], row[f"{metric}_ci"] = mean_ci(source[metric])
         stalled = group[~ok]

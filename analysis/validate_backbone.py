@@ -72,6 +72,7 @@ def lossy_instance(args: tuple[str, int]) -> dict:
 
 
 def main() -> None:
+    """Run both studies and print their figures."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--instances-per-k", type=int, default=60)
     parser.add_argument("--lossy-runs", type=int, default=100)

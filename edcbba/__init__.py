@@ -19,7 +19,6 @@ _EXPORTS = {
     "load_scenario": "edcbba.scenario",
     "parse_scenario": "edcbba.scenario",
     "expand": "edcbba.experiment",
-    "run_batch": "edcbba.experiment",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -1,3 +1,5 @@
+"""``python -m edcbba``: the command line."""
+
 from edcbba.cli import main
 
 main()

@@ -86,8 +86,10 @@ class AsyncMonitor:
         self.sent.append((self.env.now, kind, size))
 
     def watchdog(self):
-        """Ends the run by the quiet rule, the fixed duration or the time cap; no polling:
-        it wakes only at the next deadline."""
+        """End the run by the quiet rule, the fixed duration or the time cap.
+
+        No polling: it wakes only at the next deadline.
+        """
         while not self.done.triggered:
             deadlines = [self.max_s]
             if self.termination == "quiet":

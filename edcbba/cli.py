@@ -172,7 +172,7 @@ def report(
         from analysis.paper import write_report
         from analysis.study import write_study_report
     except ImportError as exc:
-        _fail(f"report needs the plotting extra ({exc.name} is missing): pip install 'edcbba[plot]'")
+        _fail(f"report needs the plotting extra ({exc.name} missing): pip install 'edcbba[plot]'")
 
     if not (results / "runs.parquet").exists():
         _fail(f"RESULTS = {str(results)!r}: no runs.parquet there (not a results folder)")

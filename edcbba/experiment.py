@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import os
 import traceback
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Protocol
@@ -39,7 +39,8 @@ def run_chunk(specs: Sequence[RunSpec]) -> list[RunResult]:
         try:
             results.append(run_one(spec))
         except Exception as exc:  # noqa: BLE001 - recorded with the run, the batch goes on
-            results.append(failed_result(spec, f"{type(exc).__name__}: {exc}", traceback.format_exc()))
+            error = f"{type(exc).__name__}: {exc}"
+            results.append(failed_result(spec, error, traceback.format_exc()))
     return results
 
 
@@ -77,8 +78,11 @@ class InProcessExecutor:
 
 
 class ProcessExecutor:
-    """Local worker processes. A worker that dies takes only its chunk in flight with it:
-    the pool is restarted once and the unfinished chunks go on."""
+    """Local worker processes.
+
+    A worker that dies takes only its chunk in flight with it: the pool is restarted
+    once and the unfinished chunks go on.
+    """
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
@@ -158,27 +162,3 @@ def make_executor(workers: int, scheduler: str | None = None) -> Executor:
 def default_workers() -> int:
     """One worker per core."""
     return os.cpu_count() or 1
-
-
-def run_batch(
-    specs: Sequence[RunSpec],
-    workers: int = 1,
-    on_result: Callable[[RunSpec, RunResult], None] | None = None,
-    executor: Executor | None = None,
-) -> list[RunResult]:
-    """Run every spec and return the results in spec order (no store; for tests and tools)."""
-    specs = list(specs)
-    by_id = {spec.run_id: spec for spec in specs}
-    own = executor is None
-    executor = executor or make_executor(workers)
-    results: dict[str, RunResult] = {}
-    try:
-        for chunk_results in executor.run(chunked(specs, executor.workers)):
-            for result in chunk_results:
-                results[result.run["run_id"]] = result
-                if on_result:
-                    on_result(by_id[result.run["run_id"]], result)
-    finally:
-        if own:
-            executor.close()
-    return [results[spec.run_id] for spec in specs]

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import hashlib
 import struct
-
 from dataclasses import dataclass
 
 import numpy as np
@@ -92,8 +91,11 @@ class MessageSizes:
 
     @classmethod
     def measure(cls, n_tasks: int, n_agents: int, with_neighbours: bool = False) -> MessageSizes:
-        """Sizes measured from the encodings; ``with_neighbours`` appends the sender's
-        neighbour set as a bitmap (ceil(N_a / 8) bytes) to each full message."""
+        """Sizes measured from the encodings.
+
+        ``with_neighbours`` appends the sender's neighbour set as a bitmap
+        (ceil(N_a / 8) bytes) to each full message.
+        """
         full = state_message_bytes(n_tasks, n_agents)
         if with_neighbours:
             full += len(np.packbits(np.zeros(n_agents, dtype=bool)).tobytes())

@@ -15,13 +15,13 @@ import networkx as nx
 import numpy as np
 import simpy
 
+from edcbba.asyncmode import AsyncMonitor, AsyncSummary, run_async
 from edcbba.core.convergence import allocation_conflicts, disagreements
 from edcbba.core.policy import make_protocol
 from edcbba.core.score import TimeDiscountedReward, World
 from edcbba.core.state import NO_WINNER, AgentState, TeamState
 from edcbba.messages import MessageSizes
 from edcbba.scenario import Scenario
-from edcbba.asyncmode import AsyncMonitor, AsyncSummary, run_async
 from edcbba.sync import SyncMonitor, sync_team
 from edcbba.world import make_world
 from netsim import Medium

@@ -16,25 +16,25 @@ from edcbba.core.bundle import build_bundle, release_outbid
 from edcbba.core.consensus import LEAVE, RESET, UPDATE, apply_message, decide
 from edcbba.core.convergence import allocation_conflicts, is_converged
 from edcbba.core.greedy import sequential_greedy
-from edcbba.core.policy import POLICIES, SendPolicy, get_policy
+from edcbba.core.policy import PROTOCOLS, Protocol, make_protocol
 from edcbba.core.score import TimeDiscountedReward, World
 from edcbba.core.state import NO_WINNER, AgentState
 
 __all__ = [
     "LEAVE",
     "NO_WINNER",
-    "POLICIES",
+    "PROTOCOLS",
     "RESET",
     "UPDATE",
     "AgentState",
-    "SendPolicy",
+    "Protocol",
     "TimeDiscountedReward",
     "World",
     "allocation_conflicts",
     "apply_message",
     "build_bundle",
     "decide",
-    "get_policy",
+    "make_protocol",
     "is_converged",
     "release_outbid",
     "sequential_greedy",

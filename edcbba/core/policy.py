@@ -83,8 +83,10 @@ class Protocol:
         raise NotImplementedError
 
     def next_decision(self) -> int | None:
-        """The round at which this agent wants to decide again even if nothing arrives
-        (its timers, in async mode); None if it only reacts to messages."""
+        """The round at which this agent wants to decide again even if nothing arrives.
+
+        Its timers, in async mode; None if it only reacts to messages.
+        """
         return None
 
 
@@ -214,11 +216,9 @@ class DigestTrickle(Protocol):
 
 
 PROTOCOLS: dict[str, type[Protocol]] = {
-    cls.name: cls for cls in (AlwaysSend, SendOnChange, SendOnChangeOrStale, Heartbeat, DigestTrickle)
+    cls.name: cls
+    for cls in (AlwaysSend, SendOnChange, SendOnChangeOrStale, Heartbeat, DigestTrickle)
 }
-#: Kept for older imports: the protocol names.
-POLICIES = PROTOCOLS
-SendPolicy = Protocol
 
 
 def protocol_parameters(name: str) -> dict[str, Any]:
@@ -282,8 +282,3 @@ def make_protocol(text: str, params: dict[str, Any] | None = None) -> Protocol:
             f"{', '.join(allowed) or 'none'}"
         )
     return PROTOCOLS[name](**params)
-
-
-def get_policy(name: str) -> Protocol:
-    """The send policy of the protocol called ``name`` with default parameters."""
-    return make_protocol(name)

@@ -48,9 +48,8 @@ def test_equal_bid_goes_to_lower_agent_index(line_score):
     high.winning_bids[0], high.winners[0] = bid, 0
     high.timestamps[:] = 0
     # Agent 1 at the same place would bid the same on task 0 but loses the tie.
-    from tests.conftest import make_world
-
     from edcbba.core.score import TimeDiscountedReward
+    from tests.conftest import make_world
 
     score = TimeDiscountedReward(make_world([[0, 0], [0, 0]], [[3, 4], [6, 8], [90, 0]]))
     build_bundle(high, score, bundle_size=1)
@@ -58,9 +57,8 @@ def test_equal_bid_goes_to_lower_agent_index(line_score):
 
 
 def test_no_bid_when_the_gain_is_not_positive():
-    from tests.conftest import make_world
-
     from edcbba.core.score import TimeDiscountedReward
+    from tests.conftest import make_world
 
     # exp(-1000) underflows to 0: the only task is worth nothing, so no bid is placed.
     score = TimeDiscountedReward(make_world([[0, 0]], [[1, 0]], discount=1000.0))
