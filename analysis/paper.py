@@ -87,6 +87,17 @@ def _boxes(ax, data: pd.DataFrame, column: str, color: str, title: str) -> None:
     ax.legend(fontsize=7, loc="upper left")
 
 
+def _protocol_means(ax, data: pd.DataFrame, column: str, ylabel: str, title: str) -> None:
+    """One line per protocol: the mean of a paired column against N_a."""
+    for suffix, protocol, style in (("_a", "cbba", "o-"), ("_b", "ed-cbba", "x--")):
+        means = data.groupby("n_agents")[f"{column}{suffix}"].mean()
+        ax.plot(means.index, means.values, style, color=COLORS[protocol], label=protocol.upper())
+    ax.set_xlabel("number of agents $N_a$")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7)
+
+
 def figure_per_bundle(pairs: pd.DataFrame, table: pd.DataFrame, k: int, path: Path) -> None:
     """The paper's Figs. 4-6 for one K, under both counts."""
     data = pairs[pairs["bundle_size"] == k]
@@ -104,24 +115,10 @@ def figure_per_bundle(pairs: pd.DataFrame, table: pd.DataFrame, k: int, path: Pa
         ax.set_ylim(0, 100)
         ax.set_title(f"(c) ED-CBBA vs CBBA, {label}", fontsize=9)
         ax.legend(fontsize=7)
-    ax = axes[0, 3]
-    for suffix, protocol in (("_a", "cbba"), ("_b", "ed-cbba")):
-        means = data.groupby("n_agents")[f"total_distance_m{suffix}"].mean()
-        ax.plot(means.index, means.values, "o-" if suffix == "_a" else "x--",
-                color=COLORS[protocol], label=protocol.upper())  # fmt: skip
-    ax.set_xlabel("number of agents $N_a$")
-    ax.set_ylabel("total distance travelled (m)")
-    ax.set_title("(d) total distance (mean over runs)", fontsize=9)
-    ax.legend(fontsize=7)
-    ax = axes[1, 3]
-    for suffix, protocol in (("_a", "cbba"), ("_b", "ed-cbba")):
-        means = data.groupby("n_agents")[f"convergence_round{suffix}"].mean()
-        ax.plot(means.index, means.values, "o-" if suffix == "_a" else "x--",
-                color=COLORS[protocol], label=protocol.upper())  # fmt: skip
-    ax.set_xlabel("number of agents $N_a$")
-    ax.set_ylabel("rounds to convergence")
-    ax.set_title("(e) iterations to convergence (mean over runs)", fontsize=9)
-    ax.legend(fontsize=7)
+    _protocol_means(axes[0, 3], data, "total_distance_m", "total distance travelled (m)",
+                    "(d) total distance (mean over runs)")  # fmt: skip
+    _protocol_means(axes[1, 3], data, "convergence_round", "rounds to convergence",
+                    "(e) iterations to convergence (mean over runs)")  # fmt: skip
     fig.suptitle(f"K = {k}: broadcasts of CBBA and ED-CBBA, ideal synchronous network")
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -76,7 +76,7 @@ class Protocol:
     @property
     def uses_pruning(self) -> bool:
         """Whether the glue must track neighbourhoods and compute ``covered_relay``."""
-        return bool(getattr(self, "prune_relays", False))
+        return False
 
     def decide(self, obs: Observation) -> Send:
         """What to send now."""
@@ -189,6 +189,10 @@ class DigestTrickle(Protocol):
         if not isinstance(self.prune_relays, bool):
             raise ValueError(f"prune_relays = {self.prune_relays!r}: must be true or false")
         self._interval = self.min_interval
+
+    @property
+    def uses_pruning(self) -> bool:  # noqa: D102
+        return self.prune_relays
 
     def decide(self, obs: Observation) -> Send:  # noqa: D102
         r = obs.round_index
