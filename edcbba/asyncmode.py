@@ -230,11 +230,13 @@ def async_agent(
         changed = first
         first = False
         rebroadcast = False
-        saw_stale = mismatch = False
+        saw_stale = mismatch = matched = False
         for delivery in radio.take_arrived():
             message = delivery.payload
             if isinstance(message, AsyncDigest):
-                mismatch |= message.digest != state_digest(bids, winners)
+                same = message.digest == state_digest(bids, winners)
+                mismatch |= not same
+                matched |= same
                 continue
             saw_stale |= policy.uses_evidence and stale(message, frame_s)
             moved, asked = acbba_apply(
@@ -250,7 +252,10 @@ def async_agent(
             monitor.changed()
         round_index = int(env.now // round_s)
         action = policy.decide(
-            Observation(round_index, changed, saw_stale, mismatch, False, rebroadcast)
+            Observation(
+                round_index, changed, saw_stale, mismatch, False, rebroadcast,
+                digest_match=matched and not mismatch,
+            )  # fmt: skip
         )
         if action != Send.NOTHING:
             # A full message supersedes a pending digest; the newest state goes out.

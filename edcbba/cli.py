@@ -264,7 +264,7 @@ def summary_table(runs: pd.DataFrame, swept: list[str]) -> Table:
         table.add_row(
             *(str(v) for v in values),
             str(len(frame)),
-            f"{frame['converged'].mean():.0%}",
+            f"{int(frame['converged'].sum())}/{len(frame)}",
             f"{frame['rounds'].mean():.1f}",
             f"{frame['broadcasts'].mean():.1f}",
             f"{frame['broadcasts_total'].mean():.1f}",

@@ -165,7 +165,9 @@ class SentHistory:
         return None
 
 
-def _stale_senders(batch: list[Delivery], history: SentHistory) -> np.ndarray:
+def _stale_senders(
+    batch: list[Delivery], history: SentHistory, break_ties: bool = False
+) -> np.ndarray:
     """Per delivery: does the sender's message show it missed the receiver's last broadcast?
 
     The sender built its message after applying what reached it in earlier rounds; if
@@ -188,6 +190,7 @@ def _stale_senders(batch: list[Delivery], history: SentHistory) -> np.ndarray:
         np.stack([o[0] for o in ours]),
         np.stack([o[1] for o in ours]),
         np.stack([o[2] for o in ours]),
+        break_ties,
     )
     stale[[n for n, _ in pairs]] = moved
     return stale
@@ -198,6 +201,7 @@ def apply_arrived(
     arrived: Sequence[list[Delivery]],
     history: SentHistory | None = None,
     causes: list[list[Delivery]] | None = None,
+    break_ties: bool = False,
 ) -> np.ndarray:
     """Consensus phase: each agent applies its full messages in order, batched over agents.
 
@@ -218,7 +222,7 @@ def apply_arrived(
         senders = np.fromiter((m.sender for m in batch), dtype=np.int64, count=len(batch))
         bids_k, winners_k, stamps_k = _gather(batch)
         if history is not None:
-            stale[receivers[_stale_senders(batch, history)]] = True
+            stale[receivers[_stale_senders(batch, history, break_ties)]] = True
         touched = apply_messages_batch(
             team.winning_bids,
             team.winners,
@@ -229,6 +233,7 @@ def apply_arrived(
             winners_k,
             stamps_k,
             np.fromiter((m.arrival_s for m in batch), dtype=np.float64, count=len(batch)),
+            break_ties,
         )
         for receiver in touched:
             release_outbid(team.agents[receiver])
@@ -262,13 +267,22 @@ def _covered_relays(
         moved = (team.winners[i] != last_winners[i]) | (team.winning_bids[i] != last_bids[i])
         if np.any(mine & moved):
             continue
-        known = heard[i].copy()
+        # Only entries taken as they were sent: a reset, or a mix of entries that no
+        # message carried, is this agent's own news.
+        carried = np.zeros(moved.shape, dtype=bool)
         for message in senders:
-            known[message.sender] = False
+            bids_k, winners_k, _ = message.payload.arrays()
+            carried |= (winners_k == team.winners[i]) & (bids_k == team.winning_bids[i])
+        if np.any(moved & ~carried):
+            continue
         ok = True
         for message in senders:
+            # Every other neighbour must have heard this sender (a neighbour that is
+            # itself one of the senders has its own news, not the others').
+            others = heard[i].copy()
+            others[message.sender] = False
             reported = message.payload.neighbours
-            if reported is None or np.any(known & ~reported):
+            if reported is None or np.any(others & ~reported):
                 ok = False
                 break
         covered[i] = ok
@@ -291,6 +305,7 @@ def sync_team(
     evidence = policies[0].uses_evidence
     history = SentHistory(n_agents) if evidence else None
     pruning = policies[0].uses_pruning
+    break_ties = policies[0].breaks_ties
     # heard[i, k]: agent i has received something from k, so knows k as a neighbour.
     heard = np.zeros((n_agents, n_agents), dtype=bool)
     last_bids, last_winners = team.winning_bids.copy(), team.winners.copy()
@@ -298,6 +313,7 @@ def sync_team(
     while True:
         stale = np.zeros(n_agents, dtype=bool)
         mismatch = np.zeros(n_agents, dtype=bool)
+        matched = np.zeros(n_agents, dtype=bool)
         if round_index == 0:
             dirty = np.ones(n_agents, dtype=bool)
             digests_heard: list[list[DigestMessage]] = [[] for _ in range(n_agents)]
@@ -312,7 +328,9 @@ def sync_team(
                 for i, deliveries in enumerate(arrived):
                     heard[i, [d.sender for d in deliveries]] = True
             causes: list[list[Delivery]] = [[] for _ in range(n_agents)]
-            stale = apply_arrived(team, full, history, causes if pruning else None)
+            stale = apply_arrived(
+                team, full, history, causes if pruning else None, break_ties
+            )
             dirty = np.any(team.winning_bids != bids_before, axis=1) | np.any(
                 team.winners != winners_before, axis=1
             )
@@ -334,6 +352,7 @@ def sync_team(
             if beacons:
                 own = state_digest(team.winning_bids[i], team.winners[i])
                 mismatch[i] = any(m.digest != own for m in beacons)
+                matched[i] = not mismatch[i]
         if monitor.close_round(int(np.count_nonzero(changed))):
             return
         full_sent = digests_sent = bytes_sent = 0
@@ -346,6 +365,7 @@ def sync_team(
                     bool(stale[i]),
                     bool(mismatch[i]),
                     bool(covered[i]),
+                    digest_match=bool(matched[i]),
                 )
             )
             if action == Send.FULL:

@@ -122,11 +122,13 @@ def decide_elements(
     si_at_zk: np.ndarray,
     sk_at_zi: np.ndarray,
     si_at_zi: np.ndarray,
+    break_ties: bool = False,
 ) -> np.ndarray:
     """The table on arrays of (receiver, sender, task) cases, timestamps already looked up.
 
     ``sk_at_zk`` is s_k[z_kj], ``si_at_zi`` is s_i[z_ij] and so on (any value where the
     entry names nobody: it is not used there). ``receiver`` and ``sender`` broadcast.
+    ``break_ties`` applies :func:`tie_updates` on top of the table.
     """
     zk_cls = _classify(winners_k, receiver, sender)
     zi_cls = _classify(winners_i, receiver, sender)
@@ -138,7 +140,52 @@ def decide_elements(
     index = index * 2 + (sk_at_zi > si_at_zi)
     index = index * 2 + outbid
     index = index * 2 + (si_at_zk > sk_at_zk)
-    return _TABLE[index]
+    actions = _TABLE[index]
+    if break_ties:
+        ties = tie_updates(zk_cls, zi_cls, winners_k, winners_i, sk_at_zk, si_at_zk, sk_at_zi, si_at_zi)
+        actions = np.where(ties, np.int8(UPDATE), actions)
+    return actions
+
+
+def tie_updates(
+    zk_cls: np.ndarray,
+    zi_cls: np.ndarray,
+    winners_k: np.ndarray,
+    winners_i: np.ndarray,
+    sk_at_zk: np.ndarray,
+    si_at_zk: np.ndarray,
+    sk_at_zi: np.ndarray,
+    si_at_zi: np.ndarray,
+) -> np.ndarray:
+    """Where equal timestamps leave two views deadlocked, the two rows that may update.
+
+    Table 1 compares timestamps strictly. When the agents whose information is at issue
+    have stopped broadcasting (event-driven protocols do), copies of one stamp spread by
+    the max-merge and stop moving, so two neighbours can hold different entries with
+    equal stamps: each leaves its own and neither ever changes. Two rows can then take
+    the sender's entry without ever making the pair swap (the reverse message would need
+    the opposite strict inequality):
+
+    - (k, m): the sender claims the task itself, the receiver names m; update if
+      s_km >= s_im (Table 1: s_km > s_im, or outbid). The sender bid knowing of m at
+      least as recently as the receiver.
+    - (m, n): update if s_km >= s_im and s_kn >= s_in, one of them strictly (Table 1:
+      both strictly, or s_km > s_im and outbid).
+
+    Rows naming the receiver, nobody, or the same agent on both sides are left to the
+    table: there equal stamps are genuinely ambiguous, and relaxing them would let two
+    neighbours swap entries back and forth.
+    """
+    k_m = (zk_cls == SENDER) & (zi_cls == OTHER) & (sk_at_zi == si_at_zi)
+    m_n = (
+        (zk_cls == OTHER)
+        & (zi_cls == OTHER)
+        & (winners_k != winners_i)
+        & (sk_at_zk >= si_at_zk)
+        & (sk_at_zi >= si_at_zi)
+        & ((sk_at_zk > si_at_zk) | (sk_at_zi > si_at_zi))
+    )
+    return k_m | m_n
 
 
 def decide(
@@ -248,12 +295,14 @@ def decide_batch(
     bids_k: np.ndarray,
     winners_k: np.ndarray,
     stamps_k: np.ndarray,
+    break_ties: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The table for B messages at once, on the entries where the two views differ.
 
     Row b: ``receivers[b]`` holding (``bids_i[b]``, ``winners_i[b]``, ``stamps_i[b]``)
     receives the message of ``senders[b]``. Entries on which the two views agree leave
-    or update to the same values, so they are skipped.
+    or update to the same values, so they are skipped. ``break_ties``: see
+    :func:`tie_updates`.
 
     Returns:
         ``(rows, tasks, actions)``: the differing entries and the action on each.
@@ -269,7 +318,7 @@ def decide_batch(
     sk, si = stamps_k.reshape(-1), stamps_i.reshape(-1)
     actions = decide_elements(
         receivers[rows], senders[rows], bids_i[rows, tasks], zi, bids_k[rows, tasks], zk,
-        sk[zk_flat], si[zk_flat], sk[zi_flat], si[zi_flat],
+        sk[zk_flat], si[zk_flat], sk[zi_flat], si[zi_flat], break_ties,
     )  # fmt: skip
     return rows, tasks, actions
 
@@ -283,10 +332,11 @@ def would_change(
     bids_k: np.ndarray,
     winners_k: np.ndarray,
     stamps_k: np.ndarray,
+    break_ties: bool = False,
 ) -> np.ndarray:
     """Per row: would the receiver's winners or bids change on this message? (B,) bool."""
     rows, tasks, actions = decide_batch(
-        receivers, senders, bids_i, winners_i, stamps_i, bids_k, winners_k, stamps_k
+        receivers, senders, bids_i, winners_i, stamps_i, bids_k, winners_k, stamps_k, break_ties
     )
     out = np.zeros(receivers.shape[0], dtype=bool)
     update = actions == UPDATE
@@ -308,6 +358,7 @@ def apply_messages_batch(
     winners_k: np.ndarray,
     stamps_k: np.ndarray,
     received_s: np.ndarray,
+    break_ties: bool = False,
 ) -> np.ndarray:
     """Apply one message to each of several distinct receivers at once (table and timestamps).
 
@@ -326,6 +377,8 @@ def apply_messages_batch(
         winners_k: (B, N_t) the messages' z.
         stamps_k: (B, N_a) the messages' s.
         received_s: (B,) reception times.
+        break_ties: also take the sender's entry where equal timestamps would leave
+            the two views deadlocked (:func:`tie_updates`).
 
     Returns:
         The receivers whose winning bids or winners changed: only they can have a task
@@ -336,7 +389,7 @@ def apply_messages_batch(
     stamps_i = stamps[receivers]
     touched = np.zeros(0, dtype=receivers.dtype)
     rows, tasks, actions = decide_batch(
-        receivers, senders, bids_i, winners_i, stamps_i, bids_k, winners_k, stamps_k
+        receivers, senders, bids_i, winners_i, stamps_i, bids_k, winners_k, stamps_k, break_ties
     )
     if rows.size:
         update, reset = actions == UPDATE, actions == RESET

@@ -11,10 +11,14 @@ mode): its full state (y, z, s), a small digest of (y, z), or nothing.
 - ``ed-cbba-heartbeat``: ED-CBBA, plus a full message every ``period_rounds`` rounds.
 - ``ed-cbba-digest``: this project's loss-robust protocol. ED-CBBA plus the stale-evidence
   repair, plus a digest beacon (a hash of y and z) on a Trickle-like timer (RFC 6206): the
-  interval starts at ``min_interval`` after any change and doubles after each beacon up
-  to ``max_interval``, so a settled team costs a few bytes now and then. A digest that
-  differs from the receiver's own makes the receiver send its full state (if it has not
-  just done so), and the stale-evidence rule then brings the missing information back.
+  interval stays at ``min_interval`` while the agent is at odds with a neighbour (it heard
+  an inconsistency, or its own news has not yet been shown back by a matching digest) and
+  doubles after each beacon up to ``max_interval`` once agreement is seen, so a settled
+  team costs a few bytes now and then. A digest that differs from the receiver's own
+  makes the receiver send its full state (if it has not just done so), and the
+  stale-evidence rule then brings the missing information back. Relays every neighbour
+  already heard are skipped (``prune_relays``), and equal timestamps that would deadlock
+  two views are broken (``break_ties``, see ``edcbba.core.consensus.tie_updates``).
 
 Each protocol is a dataclass of its parameters with one instance per agent (its timers).
 """
@@ -53,6 +57,7 @@ class Observation:
             loss, already has it): the self-pruning rule of flooding.
         rebroadcast: the consensus rules ask for a rebroadcast. Always true in sync mode
             (CBBA sends every round); in async mode, ACBBA's table decides.
+        digest_match: it heard digests and every one equalled its own state's.
     """
 
     round_index: int
@@ -61,6 +66,7 @@ class Observation:
     digest_mismatch: bool = False
     covered_relay: bool = False
     rebroadcast: bool = True
+    digest_match: bool = False
 
 
 @dataclass
@@ -76,6 +82,14 @@ class Protocol:
     @property
     def uses_pruning(self) -> bool:
         """Whether the glue must track neighbourhoods and compute ``covered_relay``."""
+        return False
+
+    @property
+    def breaks_ties(self) -> bool:
+        """Whether consensus takes the sender's entry where equal stamps deadlock two views.
+
+        See :func:`edcbba.core.consensus.tie_updates`; sync mode only.
+        """
         return False
 
     def decide(self, obs: Observation) -> Send:
@@ -164,17 +178,20 @@ class DigestTrickle(Protocol):
     name: ClassVar[str] = "ed-cbba-digest"
     summary: ClassVar[str] = (
         "ED-CBBA + repeat on stale evidence + (y, z)-hash beacons every min..max_interval "
-        "rounds (doubling while quiet; mismatch -> full state) + skip relays all "
-        "neighbours already heard (prune_relays)"
+        "rounds (min while at odds with a neighbour, doubling once agreement is seen; "
+        "mismatch -> full state) + skip relays all neighbours already heard (prune_relays) "
+        "+ break equal-timestamp deadlocks (break_ties)"
     )
     uses_evidence: ClassVar[bool] = True
     uses_digests: ClassVar[bool] = True
     min_interval: int = 1
-    max_interval: int = 8
+    max_interval: int = 4
     prune_relays: bool = True
+    break_ties: bool = True
     _interval: int = field(default=1, repr=False)
     _next_beacon: int = field(default=0, repr=False)
     _last_full: int = field(default=-(10**9), repr=False)
+    _at_odds: bool = field(default=False, repr=False)
 
     def __post_init__(self) -> None:
         for key in ("min_interval", "max_interval"):
@@ -186,13 +203,18 @@ class DigestTrickle(Protocol):
                 f"max_interval = {self.max_interval}: must be >= min_interval "
                 f"({self.min_interval})"
             )
-        if not isinstance(self.prune_relays, bool):
-            raise ValueError(f"prune_relays = {self.prune_relays!r}: must be true or false")
+        for key in ("prune_relays", "break_ties"):
+            if not isinstance(getattr(self, key), bool):
+                raise ValueError(f"{key} = {getattr(self, key)!r}: must be true or false")
         self._interval = self.min_interval
 
     @property
     def uses_pruning(self) -> bool:  # noqa: D102
         return self.prune_relays
+
+    @property
+    def breaks_ties(self) -> bool:  # noqa: D102
+        return self.break_ties
 
     def decide(self, obs: Observation) -> Send:  # noqa: D102
         r = obs.round_index
@@ -203,14 +225,28 @@ class DigestTrickle(Protocol):
             # that a neighbour which lost the original message shows it.
             self._interval = self.min_interval
             self._next_beacon = r + self._interval
+        # At odds with a neighbour from an inconsistency heard until a digest shows
+        # agreement again. Meanwhile the beacon stays at the shortest interval (RFC 6206
+        # resets it on every inconsistency heard), so the neighbour at odds keeps
+        # hearing this agent's state and the repair goes on even if most frames are lost.
+        if obs.stale_neighbour or obs.digest_mismatch:
+            self._at_odds = True
+        elif obs.digest_match:
+            self._at_odds = False
+        if self._at_odds:
+            self._interval = self.min_interval
+            self._next_beacon = min(self._next_beacon, r + self._interval)
         if news or repair:
             self._last_full = r
+            # Until a neighbour's digest shows it has this state.
+            self._at_odds = True
             # Something moved: listen closely again.
             self._interval = self.min_interval
             self._next_beacon = r + self._interval
             return Send.FULL
         if r >= self._next_beacon:
-            self._interval = min(2 * self._interval, self.max_interval)
+            if not self._at_odds:
+                self._interval = min(2 * self._interval, self.max_interval)
             self._next_beacon = r + self._interval
             return Send.DIGEST
         return Send.NOTHING

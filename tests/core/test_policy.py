@@ -14,8 +14,8 @@ from edcbba.core.policy import (
 )
 
 
-def obs(r, changed=False, stale=False, mismatch=False, covered=False):
-    return Observation(r, changed, stale, mismatch, covered)
+def obs(r, changed=False, stale=False, mismatch=False, covered=False, match=False):
+    return Observation(r, changed, stale, mismatch, covered, digest_match=match)
 
 
 def test_cbba_always_and_ed_cbba_on_change_only():
@@ -43,15 +43,32 @@ def test_heartbeat_fills_silences_of_its_period():
     assert [r for r, s in enumerate(sent) if s == Send.FULL] == [0, 2, 6]
 
 
-def test_digest_beacons_back_off_and_reset_on_change():
+def test_digest_beacons_back_off_once_a_neighbour_shows_the_new_state():
     p = make_protocol("ed-cbba-digest(min_interval=1, max_interval=4)")
-    actions = [p.decide(obs(r, changed=(r == 0))) for r in range(16)]
-    assert actions[0] == Send.FULL
-    beacons = [r for r, a in enumerate(actions) if a == Send.DIGEST]
-    # Intervals 1, 2, 4, 4, ... after the change at round 0.
-    assert beacons == [1, 3, 7, 11, 15]
-    assert p.decide(obs(16, changed=True)) == Send.FULL
-    assert p.decide(obs(17)) == Send.DIGEST
+    assert p.decide(obs(0, changed=True)) == Send.FULL
+    # No neighbour has shown it has the new state: beacon every round.
+    assert [p.decide(obs(r)) for r in (1, 2, 3)] == [Send.DIGEST] * 3
+    # A matching digest heard at round 4: intervals 2, 4, 4, ... from then on.
+    actions = {r: p.decide(obs(r, match=(r == 4))) for r in range(4, 20)}
+    assert [r for r, a in actions.items() if a == Send.DIGEST] == [4, 6, 10, 14, 18]
+    assert p.decide(obs(20, changed=True)) == Send.FULL
+    assert p.decide(obs(21)) == Send.DIGEST
+
+
+def test_an_inconsistency_holds_the_beacon_at_its_shortest_until_agreement():
+    p = make_protocol("ed-cbba-digest(min_interval=1, max_interval=4)")
+    p.decide(obs(0, changed=True))
+    for r in range(1, 20):
+        p.decide(obs(r, match=(r == 1)))
+    # Settled at the longest interval; a mismatching digest asks for the full state ...
+    assert p.decide(obs(20, mismatch=True)) == Send.FULL
+    # ... and until a digest agrees, a beacon goes out every round (RFC 6206 resets the
+    # interval on each inconsistency; here it stays reset while one is known).
+    assert [p.decide(obs(r)) for r in range(21, 25)] == [Send.DIGEST] * 4
+    assert p.decide(obs(25, match=True)) == Send.DIGEST
+    assert [p.decide(obs(r)) for r in range(26, 30)] == [
+        Send.NOTHING, Send.DIGEST, Send.NOTHING, Send.NOTHING,
+    ]
 
 
 def test_digest_mismatch_and_stale_evidence_trigger_full_state():

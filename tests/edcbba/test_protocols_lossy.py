@@ -87,3 +87,33 @@ def test_bad_protocol_parameter_in_a_scenario_exits_2(tmp_path):
     assert proc.returncode == 2
     assert "algorithm" in proc.stderr and "period" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def _paper_world(protocol: str) -> RunSpec:
+    """World 4 of N_a = 25, K = 5 in the paper sweep (scenarios/paper-digest-ideal.yaml)."""
+    sc = scenario(
+        f"""
+seed: 2025
+world:
+  area_m: [100, 100]
+  agents: {{count: 25, placement: chained, link_range_m: 10, speed_mps: 1.0}}
+  tasks: {{count: 100, placement: uniform, value: 100, duration_s: 0}}
+algorithm: {{protocol: "{protocol}", bundle_size: 5, discount_per_s: 0.01, max_rounds: 2000}}
+channel: {{range_m: 10, loss: {{model: none}}}}
+"""
+    )
+    return RunSpec(sc, 4)
+
+
+def test_equal_stamps_no_longer_deadlock_the_pruned_protocol():
+    """In this world pruned relays leave four agents with a stale winner whose stamps
+    equal their neighbours': Table 1 leaves both sides for ever. The tie-break ends it,
+    with CBBA's allocation."""
+    strip = lambda rows: [(a["agent"], a["task"], a["bid"]) for a in rows]  # noqa: E731
+    base = run_one(_paper_world("cbba"))
+    fixed = run_one(_paper_world("ed-cbba-digest"))
+    stuck = run_one(_paper_world("ed-cbba-digest(break_ties=False)"))
+    assert base.run["converged"] and fixed.run["converged"]
+    assert strip(fixed.assignments) == strip(base.assignments)
+    assert not stuck.run["converged"] and stuck.run["conflicts"] == 0
+    assert stuck.run["disagreements"] > 0

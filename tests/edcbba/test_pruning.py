@@ -1,0 +1,72 @@
+"""Self-pruned relays: when may an agent that changed stay silent?
+
+An agent changed only by taking entries exactly as some neighbours sent them may skip its
+broadcast if every other neighbour heard each of those senders (by the senders' own
+neighbour reports). A neighbour that is itself one of the senders has its own news, not
+the others'.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from edcbba.core.state import NO_WINNER, TeamState
+from edcbba.sync import StateMessage, _covered_relays
+from netsim import Delivery
+
+N = 4  # relay 0; senders 1 and 2; agent 3 a neighbour of all
+
+
+def _setup(reported: dict[int, list[int]]):
+    team = TeamState.initial(N, 2)
+    last_bids, last_winners = team.winning_bids.copy(), team.winners.copy()
+    # Sender 1 announced task 0 for itself, sender 2 task 1 for itself.
+    snapshot_bids = np.zeros((N, 2))
+    snapshot_winners = np.full((N, 2), NO_WINNER)
+    snapshot_bids[1, 0], snapshot_winners[1, 0] = 7.0, 1
+    snapshot_bids[2, 1], snapshot_winners[2, 1] = 5.0, 2
+    snapshot = (snapshot_bids, snapshot_winners, np.zeros((N, N)))
+    causes = []
+    for sender in (1, 2):
+        mask = np.zeros(N, dtype=bool)
+        mask[reported[sender]] = True
+        message = StateMessage(snapshot, sender, 0, mask)
+        causes.append(Delivery(sender, 0, message, 100, 0.0, 0.5))
+    # The relay took both entries as sent.
+    team.winning_bids[0] = [7.0, 5.0]
+    team.winners[0] = [1, 2]
+    heard = np.zeros((N, N), dtype=bool)
+    heard[0, [1, 2, 3]] = True
+    changed = np.array([True, False, False, False])
+    all_causes = [causes, [], [], []]
+    return team, changed, last_bids, last_winners, all_causes, heard
+
+
+def test_relay_is_covered_when_every_neighbour_heard_every_sender():
+    args = _setup({1: [0, 2, 3], 2: [0, 1, 3]})
+    assert _covered_relays(*args).tolist() == [True, False, False, False]
+
+
+def test_a_sender_that_did_not_hear_the_other_sender_needs_the_relay():
+    # Agent 1 is not a neighbour of 2: it has its own entry but not 2's.
+    args = _setup({1: [0, 3], 2: [0, 3]})
+    assert not _covered_relays(*args)[0]
+
+
+def test_a_neighbour_that_heard_neither_needs_the_relay():
+    args = _setup({1: [0, 2], 2: [0, 1]})
+    assert not _covered_relays(*args)[0]
+
+
+def test_an_entry_no_message_carried_is_news():
+    team, changed, last_bids, last_winners, causes, heard = _setup({1: [0, 2, 3], 2: [0, 1, 3]})
+    # The relay's entry for task 1 is not what sender 2 sent (a table reset, say).
+    team.winning_bids[0, 1], team.winners[0, 1] = 4.0, 3
+    assert not _covered_relays(team, changed, last_bids, last_winners, causes, heard)[0]
+
+
+def test_own_bids_are_always_news():
+    team, changed, last_bids, last_winners, causes, heard = _setup({1: [0, 2, 3], 2: [0, 1, 3]})
+    last_winners[0, 1] = 0  # the relay held task 1 before: losing it is its own news
+    last_bids[0, 1] = 3.0
+    assert not _covered_relays(team, changed, last_bids, last_winners, causes, heard)[0]
