@@ -142,7 +142,9 @@ def decide_elements(
     index = index * 2 + (si_at_zk > sk_at_zk)
     actions = _TABLE[index]
     if break_ties:
-        ties = tie_updates(zk_cls, zi_cls, winners_k, winners_i, sk_at_zk, si_at_zk, sk_at_zi, si_at_zi)
+        ties = tie_updates(
+            zk_cls, zi_cls, winners_k, winners_i, sk_at_zk, si_at_zk, sk_at_zi, si_at_zi
+        )
         actions = np.where(ties, np.int8(UPDATE), actions)
     return actions
 
