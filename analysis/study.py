@@ -17,7 +17,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy import stats  # noqa: E402
 
-from analysis.results import markdown_table, open_report  # noqa: E402
+from analysis.results import allocation_signature, markdown_table, open_report  # noqa: E402
 
 METRICS = [
     ("converged", "runs converged (%)", "rate"),
@@ -95,14 +95,68 @@ def summary(runs: pd.DataFrame, x: str | None, facet: str | None) -> pd.DataFram
     return pd.DataFrame(rows)
 
 
+def versus_baseline(
+    runs: pd.DataFrame,
+    assignments: pd.DataFrame,
+    keys: list[str],
+    baseline: str = "cbba",
+) -> pd.DataFrame:
+    """Each protocol against ``baseline`` on the same worlds, per cell of ``keys``.
+
+    A world is a replicate of a cell: every protocol ran on it. Columns: how many worlds,
+    in how many the final allocation (every agent's path and bids) equals the baseline's,
+    the percentage fewer full broadcasts and bytes up to termination and fewer full
+    broadcasts up to agreement (means over the cell's runs, agreement counts over the
+    runs that agreed), and time to agreement as a multiple of the baseline's.
+    """
+    if baseline not in set(runs["protocol"]):
+        return pd.DataFrame()
+    signature = allocation_signature(assignments)
+    runs = runs.assign(allocation=runs["run_id"].map(signature))
+    world = [*keys, "replicate"]
+    base = runs[runs["protocol"] == baseline].set_index(world)
+    rows = []
+    for key, group in runs.groupby([*keys, "protocol"], sort=False):
+        *cell, protocol = key
+        if protocol == baseline:
+            continue
+        where = pd.MultiIndex.from_frame(group[world]) if keys else pd.Index(group["replicate"])
+        ref = base.reindex(where)
+        ours = group.set_index(where)
+        same = [a == b for a, b in zip(ours["allocation"], ref["allocation"], strict=True)]
+        ok, ref_ok = ours["converged"].astype(bool), ref["converged"].astype(bool)
+
+        def fewer(column: str, mask_ours=None, mask_ref=None) -> float:
+            a = ours[column][mask_ours] if mask_ours is not None else ours[column]
+            b = ref[column][mask_ref] if mask_ref is not None else ref[column]
+            return float(100.0 * (1.0 - a.astype(float).mean() / b.astype(float).mean()))
+
+        row = dict(zip(keys, cell, strict=True))
+        row.update(
+            protocol=protocol,
+            worlds=len(group),
+            same_allocation=int(np.sum(same)),
+            full_fewer_total_pct=fewer("broadcasts_total"),
+            bytes_fewer_total_pct=fewer("bytes_sent_total"),
+            full_fewer_to_agreement_pct=fewer("broadcasts", ok, ref_ok),
+            time_ratio=float(
+                ours["convergence_time_s"][ok].astype(float).mean()
+                / ref["convergence_time_s"][ref_ok].astype(float).mean()
+            ),
+        )
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def _plot(table: pd.DataFrame, x: str, title: str, path: Path) -> None:
     fig, axes = plt.subplots(2, 3, figsize=(15, 8), constrained_layout=True)
     for ax, (metric, label, kind) in zip(axes.flat, METRICS, strict=True):
         for protocol, by_p in table.groupby("protocol", sort=False):
             xs = by_p[x].astype(float) if by_p[x].dtype != object else by_p[x]
             if kind == "rate":
-                lo = by_p["converged"] - by_p["conv_low"]
-                hi = by_p["conv_high"] - by_p["converged"]
+                # Clipped: at a rate of 0 or 1 rounding can put the bound a hair inside.
+                lo = (by_p["converged"] - by_p["conv_low"]).clip(lower=0)
+                hi = (by_p["conv_high"] - by_p["converged"]).clip(lower=0)
                 ax.errorbar(xs, by_p["converged"], yerr=[lo, hi], marker="o", capsize=3,
                             label=protocol)  # fmt: skip
             else:
@@ -150,6 +204,19 @@ def write_study_report(folder: str | Path, out: str | Path | None = None) -> Pat
         *[f"![{p}](figures/{p})" for p in drawn],
         "",
     ]
+    against = versus_baseline(runs, results.assignments, [k for k in (facet, x) if k])
+    if not against.empty:
+        lines += [
+            "## Against CBBA on the same worlds",
+            "",
+            "Per cell: worlds, how many end in CBBA's allocation (every agent's path and "
+            "bids), percentage fewer full broadcasts and bytes than CBBA up to termination "
+            "and fewer full broadcasts up to agreement, and time to agreement as a multiple "
+            "of CBBA's.",
+            "",
+            markdown_table(against, ".4g"),
+            "",
+        ]
     report = out_dir / "REPORT.md"
     report.write_text("\n".join(lines))
     return report

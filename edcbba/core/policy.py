@@ -185,7 +185,7 @@ class DigestTrickle(Protocol):
     uses_evidence: ClassVar[bool] = True
     uses_digests: ClassVar[bool] = True
     min_interval: int = 1
-    max_interval: int = 4
+    max_interval: int = 2
     prune_relays: bool = True
     break_ties: bool = True
     _interval: int = field(default=1, repr=False)

@@ -1,0 +1,78 @@
+"""The protocol-comparison report: the section against CBBA on the same worlds."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from analysis.results import Results, allocation_signature
+from analysis.study import versus_baseline, write_study_report
+
+
+@pytest.fixture(scope="module")
+def loss_study(tmp_path_factory):
+    root = tmp_path_factory.mktemp("study")
+    path = root / "s.yaml"
+    path.write_text(
+        """
+name: study-smoke
+seed: 7
+replicates: 4
+world: {agents: {count: 8, placement: chained}, tasks: {count: 16}}
+algorithm: {protocol: cbba, bundle_size: 2, max_rounds: 400}
+channel: {range_m: 10, loss: {model: bernoulli, p: 0.0}}
+sweep:
+  channel.loss.p: [0.0, 0.3]
+  algorithm.protocol: [cbba, ed-cbba-digest]
+"""
+    )
+    out = root / "out"
+    proc = subprocess.run(
+        [sys.executable, "-m", "edcbba", "run", str(path), "--out", str(out), "--quiet"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    return Results.load(out)
+
+
+def test_against_cbba_matches_a_direct_computation(loss_study):
+    runs, assignments = loss_study.runs, loss_study.assignments
+    table = versus_baseline(runs, assignments, ["channel.loss.p"])
+    assert list(table["protocol"]) == ["ed-cbba-digest"] * 2
+    signature = allocation_signature(assignments)
+    for _, row in table.iterrows():
+        cell = runs[runs["channel.loss.p"] == row["channel.loss.p"]]
+        base = cell[cell["protocol"] == "cbba"].set_index("replicate").sort_index()
+        ours = cell[cell["protocol"] == "ed-cbba-digest"].set_index("replicate").sort_index()
+        same = sum(
+            signature[a] == signature[b] for a, b in zip(ours["run_id"], base["run_id"], strict=True)
+        )
+        assert row["worlds"] == 4 and row["same_allocation"] == same
+        expected = 100 * (1 - ours["broadcasts_total"].mean() / base["broadcasts_total"].mean())
+        assert row["full_fewer_total_pct"] == pytest.approx(expected)
+        expected = 100 * (1 - ours["bytes_sent_total"].mean() / base["bytes_sent_total"].mean())
+        assert row["bytes_fewer_total_pct"] == pytest.approx(expected)
+        ratio = (
+            ours["convergence_time_s"][ours["converged"]].mean()
+            / base["convergence_time_s"][base["converged"]].mean()
+        )
+        assert row["time_ratio"] == pytest.approx(ratio)
+    lossless = table[table["channel.loss.p"] == 0.0].iloc[0]
+    # On the ideal channel the digest protocol allocates as CBBA in every world.
+    assert lossless["same_allocation"] == lossless["worlds"]
+    assert lossless["full_fewer_total_pct"] > 0
+
+
+def test_report_has_the_section(loss_study, tmp_path):
+    report = write_study_report(loss_study.folder, tmp_path).read_text()
+    assert "## Against CBBA on the same worlds" in report
+    assert "same_allocation" in report
+
+
+def test_no_baseline_no_section():
+    runs = pd.DataFrame({"protocol": ["ed-cbba"], "run_id": ["a"], "replicate": [0]})
+    assert versus_baseline(runs, pd.DataFrame(columns=["run_id", "agent", "order", "task",
+                                                       "bid"]), []).empty  # fmt: skip
