@@ -168,6 +168,22 @@ def _stamp_local_changes(
     times[moved] = now_s
 
 
+def _vouched(times: np.ndarray, winners: np.ndarray, index: int, now_s: float) -> np.ndarray:
+    """The times an agent sends: its own entries stamped with the sending time.
+
+    A bid time alone cannot tell a standing bid from one its holder released: rows
+    (m, i) and (m, none) leave a relayed claim older than the receiver's entry. A holder
+    that kept an old, higher bid would then never displace a newer, lower one that a
+    neighbour made, and the two claims would alternate at the agents between them for
+    ever. Stamped when its holder sends it, a standing claim is as new as the holder's
+    last word; a released one stops being sent and keeps its old time. The agent's own
+    table keeps its bid times: only what it sends is re-stamped.
+    """
+    sent = times.copy()
+    sent[winners == index] = now_s
+    return sent
+
+
 def async_agent(
     env: simpy.Environment,
     team: TeamState,
@@ -200,7 +216,13 @@ def async_agent(
     def send(kind: Send) -> None:
         nonlocal last_sent_s
         if kind == Send.FULL:
-            message = AsyncState(index, bids.copy(), winners.copy(), my_times.copy(), env.now)
+            # A vouching agent stamps its own bids with now: a claim its holder still
+            # makes is current, however old the bid (see ``_vouched``).
+            sent_times = (
+                _vouched(my_times, winners, index, env.now) if policy.vouches
+                else my_times.copy()
+            )  # fmt: skip
+            message = AsyncState(index, bids.copy(), winners.copy(), sent_times, env.now)
             radio.send(message, sizes.full)
             sent_history.append(message)
             del sent_history[:-2]
@@ -241,7 +263,7 @@ def async_agent(
             saw_stale |= policy.uses_evidence and stale(message, frame_s)
             moved, asked = acbba_apply(
                 index, bids, winners, my_times, message.sender,
-                message.bids, message.winners, message.times, env.now,
+                message.bids, message.winners, message.times, env.now, policy.vouches,
             )  # fmt: skip
             rebroadcast |= asked
             if moved:

@@ -25,7 +25,7 @@ project, so "y=" never arises; t compares t_kj with t_ij):
 | m | m | t> -> U&R; t= -> L&NR; t< -> L&R |
 | m | n | y> and t>= -> U&R; y< and t> -> U&R; y< and t<= -> L&R; y> and t< -> L&R |
 | m | none | t> -> U&R; else L&R |
-| none | i | L&R |
+| none | i | leave, re-stamp own bid now, R |
 | none | k | U&R |
 | none | m | t> -> U&R; else L&NR |
 | none | none | L&NR |
@@ -37,6 +37,22 @@ and (m, n) use the winner-first reading above. Rows (m, i) and (m, none) compare
 too: without that, a bid that m made and later released kept circulating with its old
 time and overrode newer entries forever (seen as endless message storms on 12-agent
 teams); a relayed claim older than the receiver's entry is now left, and rebroadcast.
+Row (none, i) re-stamps the receiver's own bid before rebroadcasting it (the reference:
+L&R). Left with its old time, the holder's claim loses at every third agent to a reset
+made a moment after the bid, while the holder keeps the task and rebroadcasts on every
+"none" it hears: an endless storm with the task held by one agent and believed free by
+the rest (seen on 20-agent teams even without loss). Re-stamped, the claim is the newer
+entry and spreads, as row (k, i) does for a lower incoming bid.
+
+Protocols that vouch for their bids (``Protocol.vouches``: the loss-robust
+``ed-cbba-digest``) depart once more, in what is sent rather than in the table: an agent
+stamps its own standing bids with the sending time (``edcbba.asyncmode._vouched``).
+Otherwise an old, higher bid that is still held loses, at its rival holder, to the time
+test of row (m, i), and the two claims alternate for ever at the agents between them.
+For them an update that changes only the time (same winner, same bid) asks for no
+rebroadcast. ACBBA itself (``cbba`` in async mode) does not vouch: it rebroadcasts
+whenever the rules say, and vouched times would echo through the team for ever; it keeps
+the table above, and its rare two-holder livelocks with it.
 """
 
 from __future__ import annotations
@@ -104,7 +120,8 @@ def acbba_action(
         return (UPDATE, True) if newer else (LEAVE, True)
     # z_kj none
     if z_ij == RECEIVER:
-        return LEAVE, True
+        # Still in our bundle: claim it anew, or a reset newer than our bid wins everywhere.
+        return RESTAMP, True
     if z_ij == SENDER:
         return UPDATE, True
     if z_ij == OTHER:
@@ -133,8 +150,13 @@ def acbba_decide(
     bids_k: np.ndarray,
     winners_k: np.ndarray,
     times_k: np.ndarray,
+    quiet_refresh: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per task: the ACBBA action and whether it calls for a rebroadcast."""
+    """Per task: the ACBBA action and whether it calls for a rebroadcast.
+
+    ``quiet_refresh``: an update that only moves the time asks for no rebroadcast (for
+    agents that vouch for their bids when they send; see the module docstring).
+    """
     zk_cls = _classify(winners_k, receiver, sender)
     zi_cls = _classify(winners_i, receiver, sender)
     outbid = (bids_k > bids_i) | ((bids_k == bids_i) & (winners_k < winners_i))
@@ -143,7 +165,14 @@ def acbba_decide(
     index = index * 2 + outbid
     index = index * 2 + (times_k > times_i)
     index = index * 2 + (times_k == times_i)
-    return _ACTIONS[index], _REBROADCAST[index]
+    actions, rebroadcast = _ACTIONS[index], _REBROADCAST[index]
+    if not quiet_refresh:
+        return actions, rebroadcast
+    # An update that only moves the time (same winner, same bid) is no news: with
+    # holders vouching for their bids when they send, rebroadcasting it would echo
+    # every message through the whole team for ever.
+    refresh = (actions == UPDATE) & (winners_k == winners_i) & (bids_k == bids_i)
+    return actions, rebroadcast & ~refresh
 
 
 def acbba_apply(
@@ -156,6 +185,7 @@ def acbba_apply(
     winners_k: np.ndarray,
     times_k: np.ndarray,
     now_s: float,
+    quiet_refresh: bool = False,
 ) -> tuple[bool, bool]:
     """Merge one message into an agent's (y, z, t), in place.
 
@@ -164,7 +194,7 @@ def acbba_apply(
         for a rebroadcast.
     """
     actions, rebroadcast = acbba_decide(
-        index, sender, bids, winners, times, bids_k, winners_k, times_k
+        index, sender, bids, winners, times, bids_k, winners_k, times_k, quiet_refresh
     )
     before_bids, before_winners = bids.copy(), winners.copy()
     update = actions == UPDATE

@@ -78,6 +78,8 @@ class Protocol:
     #: Whether the glue must compute stale-neighbour evidence / handle digests.
     uses_evidence: ClassVar[bool] = False
     uses_digests: ClassVar[bool] = False
+    #: Async mode: stamp its own bids with the sending time (``asyncmode._vouched``).
+    vouches: ClassVar[bool] = False
 
     @property
     def uses_pruning(self) -> bool:
@@ -184,6 +186,7 @@ class DigestTrickle(Protocol):
     )
     uses_evidence: ClassVar[bool] = True
     uses_digests: ClassVar[bool] = True
+    vouches: ClassVar[bool] = True
     min_interval: int = 1
     max_interval: int = 2
     prune_relays: bool = True

@@ -42,7 +42,7 @@ CASES = {
     "m,n: outbids but older -> L&R": (M, N, 9, 5, 1, 2, LEAVE, True),
     "m,none: newer -> U&R": (M, NONE, 3, 0, 2, 1, UPDATE, True),
     "m,none: not newer (released bid) -> L&R": (M, NONE, 3, 0, 1, 1, LEAVE, True),
-    "none,i -> L&R": (NONE, I, 0, 5, 2, 1, LEAVE, True),
+    "none,i: still ours -> restamp own & R": (NONE, I, 0, 5, 2, 1, RESTAMP, True),
     "none,k -> U&R": (NONE, K, 0, 5, 1, 2, UPDATE, True),
     "none,m: newer -> U&R": (NONE, M, 0, 5, 2, 1, UPDATE, True),
     "none,m: not newer -> L&NR": (NONE, M, 0, 5, 1, 1, LEAVE, False),
@@ -82,3 +82,25 @@ def test_apply_updates_resets_and_restamps():
         np.array([7.0, 5.0, 9.0]), np.array([I, I, K]), np.array([2.0, 1.0, 1.5]), 11.0,
     )  # fmt: skip
     assert changed and winners[0] == NO_WINNER and bids[0] == 0.0 and times[0] == 11.0
+
+
+def test_a_newer_time_on_the_same_bid_is_taken_but_not_rebroadcast():
+    # (k, k) and (m, m): same winner and bid, newer time (a holder vouching for its bid).
+    # Without quiet_refresh the table's own rebroadcast stands.
+    _, asks = acbba_decide(
+        I, K, np.array([5.0]), np.array([K]), np.array([1.0]),
+        np.array([5.0]), np.array([K]), np.array([4.0]),
+    )  # fmt: skip
+    assert asks[0]
+    for zk in (K, M):
+        actions, asks = acbba_decide(
+            I, K, np.array([5.0]), np.array([zk]), np.array([1.0]),
+            np.array([5.0]), np.array([zk]), np.array([4.0]), quiet_refresh=True,
+        )  # fmt: skip
+        assert int(actions[0]) == UPDATE and not asks[0]
+        # A changed bid with a newer time is news.
+        actions, asks = acbba_decide(
+            I, K, np.array([5.0]), np.array([zk]), np.array([1.0]),
+            np.array([6.0]), np.array([zk]), np.array([4.0]), quiet_refresh=True,
+        )  # fmt: skip
+        assert int(actions[0]) == UPDATE and asks[0]

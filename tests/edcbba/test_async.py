@@ -34,3 +34,17 @@ def test_quiet_rule_in_time():
     run = run_one(RunSpec(scenario(text), 0)).run
     # The run ends quiet_rounds * round_s = 10 s after the last change.
     assert 10.0 <= run["rounds"] * 2.0 <= 12.0
+
+
+def test_an_agent_vouches_for_its_own_bids_when_it_sends():
+    import numpy as np
+
+    from edcbba.asyncmode import _vouched
+
+    times = np.array([0.5, 1.0, 2.0, 3.0])
+    winners = np.array([1, 2, 1, -1])
+    sent = _vouched(times, winners, 1, 9.0)
+    # Its own claims (tasks 0 and 2) carry the sending time; the rest keep theirs.
+    assert sent.tolist() == [9.0, 1.0, 9.0, 3.0]
+    # Its table keeps the bid times.
+    assert times.tolist() == [0.5, 1.0, 2.0, 3.0]
