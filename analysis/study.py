@@ -95,6 +95,11 @@ def summary(runs: pd.DataFrame, x: str | None, facet: str | None) -> pd.DataFram
     return pd.DataFrame(rows)
 
 
+def _percent_fewer(ours: pd.Series, ref: pd.Series) -> float:
+    """100 * (1 - mean(ours) / mean(ref))."""
+    return float(100.0 * (1.0 - ours.astype(float).mean() / ref.astype(float).mean()))
+
+
 def versus_baseline(
     runs: pd.DataFrame,
     assignments: pd.DataFrame,
@@ -126,19 +131,18 @@ def versus_baseline(
         same = [a == b for a, b in zip(ours["allocation"], ref["allocation"], strict=True)]
         ok, ref_ok = ours["converged"].astype(bool), ref["converged"].astype(bool)
 
-        def fewer(column: str, mask_ours=None, mask_ref=None) -> float:
-            a = ours[column][mask_ours] if mask_ours is not None else ours[column]
-            b = ref[column][mask_ref] if mask_ref is not None else ref[column]
-            return float(100.0 * (1.0 - a.astype(float).mean() / b.astype(float).mean()))
-
         row = dict(zip(keys, cell, strict=True))
         row.update(
             protocol=protocol,
             worlds=len(group),
             same_allocation=int(np.sum(same)),
-            full_fewer_total_pct=fewer("broadcasts_total"),
-            bytes_fewer_total_pct=fewer("bytes_sent_total"),
-            full_fewer_to_agreement_pct=fewer("broadcasts", ok, ref_ok),
+            full_fewer_total_pct=_percent_fewer(ours["broadcasts_total"], ref["broadcasts_total"]),
+            bytes_fewer_total_pct=_percent_fewer(
+                ours["bytes_sent_total"], ref["bytes_sent_total"]
+            ),
+            full_fewer_to_agreement_pct=_percent_fewer(
+                ours["broadcasts"][ok], ref["broadcasts"][ref_ok]
+            ),
             time_ratio=float(
                 ours["convergence_time_s"][ok].astype(float).mean()
                 / ref["convergence_time_s"][ref_ok].astype(float).mean()
