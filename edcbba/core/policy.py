@@ -188,7 +188,7 @@ class DigestTrickle(Protocol):
     uses_digests: ClassVar[bool] = True
     vouches: ClassVar[bool] = True
     min_interval: int = 1
-    max_interval: int = 2
+    max_interval: int = 4
     prune_relays: bool = True
     break_ties: bool = True
     _interval: int = field(default=1, repr=False)
