@@ -1,6 +1,7 @@
 """Time one run of the paper's largest layout: 50 agents, 100 tasks, K = 5, chained, ideal channel.
 
-Prints milliseconds per round and per run, for CBBA and ED-CBBA, and peak memory of a
+Prints milliseconds per round and per run, for CBBA, ED-CBBA and the loss-robust
+ed-cbba-digest (pruning, digests, the tie-break), and peak memory of a
 run (tracemalloc). Usage: python benchmarks/bench_run.py [--repeats N]
 """
 
@@ -32,9 +33,12 @@ def main() -> None:
     args = parser.parse_args()
     run_one(RunSpec(parse_scenario(SCENARIO.format(protocol="cbba", termination="oracle")), 0))
     print("50 agents, 100 tasks, K = 5, chained 10 m, ideal channel, sync rounds")
-    print(f"{'protocol':8} {'termination':11} {'rounds':>6} {'ms/round':>9} {'ms/run':>8} {'peak MiB':>9}")
+    print(
+        f"{'protocol':14} {'termination':11} {'rounds':>6} {'ms/round':>9} {'ms/run':>8} "
+        f"{'peak MiB':>9}"
+    )
     for termination in ("oracle", "quiet"):
-        for protocol in ("cbba", "ed-cbba"):
+        for protocol in ("cbba", "ed-cbba", "ed-cbba-digest"):
             spec_base = parse_scenario(SCENARIO.format(protocol=protocol, termination=termination))
             times, rounds = [], []
             for r in range(args.repeats):
@@ -49,7 +53,7 @@ def main() -> None:
             tracemalloc.stop()
             per_round = statistics.mean(t / n for t, n in zip(times, rounds, strict=True))
             print(
-                f"{protocol:8} {termination:11} {statistics.mean(rounds):6.1f} "
+                f"{protocol:14} {termination:11} {statistics.mean(rounds):6.1f} "
                 f"{1000 * per_round:9.2f} {1000 * statistics.mean(times):8.1f} {peak:9.1f}"
             )
 

@@ -131,13 +131,26 @@ class DigestMessage:
     round_index: int
 
 
-def _gather(batch: list[Delivery]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    snapshot = batch[0].payload.snapshot
-    senders = [m.sender for m in batch]
-    if all(m.payload.snapshot is snapshot for m in batch):
+def _stack(messages: Sequence[StateMessage]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(y, z, s) of several full messages as (B, ...) arrays, one index per shared snapshot."""
+    groups: dict[int, tuple[tuple, list[int], list[int]]] = {}
+    for n, message in enumerate(messages):
+        entry = groups.setdefault(id(message.snapshot), (message.snapshot, [], []))
+        entry[1].append(n)
+        entry[2].append(message.sender)
+    if len(groups) == 1:
+        snapshot, _, senders = next(iter(groups.values()))
         return snapshot[0][senders], snapshot[1][senders], snapshot[2][senders]
-    rows = [m.payload.arrays() for m in batch]
-    return tuple(np.stack([r[n] for r in rows]) for n in range(3))  # type: ignore[return-value]
+    first = messages[0].snapshot
+    out = tuple(np.empty((len(messages), *a.shape[1:]), dtype=a.dtype) for a in first)
+    for snapshot, positions, senders in groups.values():
+        for n in range(3):
+            out[n][positions] = snapshot[n][senders]
+    return out  # type: ignore[return-value]
+
+
+def _gather(batch: list[Delivery]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return _stack([d.payload for d in batch])
 
 
 @dataclass
@@ -179,17 +192,13 @@ def _stale_senders(
     stale = np.zeros(len(batch), dtype=bool)
     if not pairs:
         return stale
-    theirs = [batch[n].payload.arrays() for n, _ in pairs]
-    ours = [mine.arrays() for _, mine in pairs]
+    theirs = _stack([batch[n].payload for n, _ in pairs])
+    ours = _stack([mine for _, mine in pairs])
     moved = would_change(
         np.array([batch[n].sender for n, _ in pairs]),
         np.array([batch[n].receiver for n, _ in pairs]),
-        np.stack([t[0] for t in theirs]),
-        np.stack([t[1] for t in theirs]),
-        np.stack([t[2] for t in theirs]),
-        np.stack([o[0] for o in ours]),
-        np.stack([o[1] for o in ours]),
-        np.stack([o[2] for o in ours]),
+        *theirs,
+        *ours,
         break_ties,
     )
     stale[[n for n, _ in pairs]] = moved
