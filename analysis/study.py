@@ -155,6 +155,11 @@ def versus_baseline(
 def _plot(table: pd.DataFrame, x: str, title: str, path: Path) -> None:
     fig, axes = plt.subplots(2, 3, figsize=(15, 8), constrained_layout=True)
     for ax, (metric, label, kind) in zip(axes.flat, METRICS, strict=True):
+        if kind == "mean" and table[metric].isna().all():
+            ax.text(0.5, 0.5, f"{label}:\nnot measured in this sweep", ha="center",
+                    va="center", transform=ax.transAxes)  # fmt: skip
+            ax.set_axis_off()
+            continue
         for protocol, by_p in table.groupby("protocol", sort=False):
             xs = by_p[x].astype(float) if by_p[x].dtype != object else by_p[x]
             if kind == "rate":
