@@ -228,7 +228,7 @@ class DigestTrickle(Protocol):
             # that a neighbour which lost the original message shows it.
             self._interval = self.min_interval
             self._next_beacon = r + self._interval
-        # At odds with a neighbour from an inconsistency heard until a digest shows
+        # At odds with a neighbour: from an inconsistency heard until a digest shows
         # agreement again. Meanwhile the beacon stays at the shortest interval (RFC 6206
         # resets it on every inconsistency heard), so the neighbour at odds keeps
         # hearing this agent's state and the repair goes on even if most frames are lost.
