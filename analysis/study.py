@@ -17,7 +17,12 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy import stats  # noqa: E402
 
-from analysis.results import allocation_signature, markdown_table, open_report  # noqa: E402
+from analysis.results import (  # noqa: E402
+    allocation_signature,
+    markdown_table,
+    open_report,
+    reduction_percent,
+)
 
 METRICS = [
     ("converged", "runs converged (%)", "rate"),
@@ -95,11 +100,6 @@ def summary(runs: pd.DataFrame, x: str | None, facet: str | None) -> pd.DataFram
     return pd.DataFrame(rows)
 
 
-def _percent_fewer(ours: pd.Series, ref: pd.Series) -> float:
-    """100 * (1 - mean(ours) / mean(ref))."""
-    return float(100.0 * (1.0 - ours.astype(float).mean() / ref.astype(float).mean()))
-
-
 def versus_baseline(
     runs: pd.DataFrame,
     assignments: pd.DataFrame,
@@ -136,12 +136,14 @@ def versus_baseline(
             protocol=protocol,
             worlds=len(group),
             same_allocation=int(np.sum(same)),
-            full_fewer_total_pct=_percent_fewer(ours["broadcasts_total"], ref["broadcasts_total"]),
-            bytes_fewer_total_pct=_percent_fewer(
-                ours["bytes_sent_total"], ref["bytes_sent_total"]
+            full_fewer_total_pct=reduction_percent(
+                ref["broadcasts_total"], ours["broadcasts_total"]
             ),
-            full_fewer_to_agreement_pct=_percent_fewer(
-                ours["broadcasts"][ok], ref["broadcasts"][ref_ok]
+            bytes_fewer_total_pct=reduction_percent(
+                ref["bytes_sent_total"], ours["bytes_sent_total"]
+            ),
+            full_fewer_to_agreement_pct=reduction_percent(
+                ref["broadcasts"][ref_ok], ours["broadcasts"][ok]
             ),
             time_ratio=float(
                 ours["convergence_time_s"][ok].astype(float).mean()

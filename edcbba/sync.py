@@ -149,10 +149,6 @@ def _stack(messages: Sequence[StateMessage]) -> tuple[np.ndarray, np.ndarray, np
     return out  # type: ignore[return-value]
 
 
-def _gather(batch: list[Delivery]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    return _stack([d.payload for d in batch])
-
-
 @dataclass
 class SentHistory:
     """Each agent's last two full broadcasts, to test what a neighbour had received."""
@@ -229,7 +225,7 @@ def apply_arrived(
         batch = [d[q] for d in arrived if len(d) > q]
         receivers = np.fromiter((m.receiver for m in batch), dtype=np.int64, count=len(batch))
         senders = np.fromiter((m.sender for m in batch), dtype=np.int64, count=len(batch))
-        bids_k, winners_k, stamps_k = _gather(batch)
+        bids_k, winners_k, stamps_k = _stack([d.payload for d in batch])
         if history is not None:
             stale[receivers[_stale_senders(batch, history, break_ties)]] = True
         touched = apply_messages_batch(

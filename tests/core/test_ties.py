@@ -29,8 +29,8 @@ def _plain(i, k, view_i, view_k):
     return decide(i, k, np.array(y_i), np.array(z_i), s_i, np.array(y_k), np.array(z_k), s_k)
 
 
-def _decide_ties(i, k, view_i, view_k):
-    """UPDATE where the receiver's entry moved under the tie-breaking batch step."""
+def _receive(i, k, view_i, view_k):
+    """Receiver i's (y, z) after k's message, by the tie-breaking batch step."""
     (y_i, z_i, s_i), (y_k, z_k, s_k) = view_i, view_k
     n_tasks = len(y_i)
     bids = np.zeros((N_AGENTS, n_tasks))
@@ -42,7 +42,14 @@ def _decide_ties(i, k, view_i, view_k):
         np.array([y_k], dtype=float), np.array([z_k]), np.array([s_k]), np.array([9.0]),
         break_ties=True,
     )  # fmt: skip
-    moved = (winners[i] != np.array(z_i)) | (bids[i] != np.array(y_i))
+    return bids[i], winners[i]
+
+
+def _decide_ties(i, k, view_i, view_k):
+    """UPDATE where the receiver's entry moved under the tie-breaking batch step."""
+    y_i, z_i, _ = view_i
+    bids, winners = _receive(i, k, view_i, view_k)
+    moved = (winners != np.array(z_i)) | (bids != np.array(y_i))
     return np.where(moved, UPDATE, LEAVE)
 
 
@@ -124,18 +131,11 @@ def test_property_ties_only_add_updates_where_the_table_leaves(seed):
     i, k = (int(a) for a in rng.choice(N_AGENTS, 2, replace=False))
     (y_i, z_i, s_i), (y_k, z_k, s_k) = _view(rng, n_tasks), _view(rng, n_tasks)
     plain = decide(i, k, y_i, z_i, s_i, y_k, z_k, s_k)
-    bids = np.zeros((N_AGENTS, n_tasks))
-    winners = np.full((N_AGENTS, n_tasks), NO_WINNER)
-    stamps = np.zeros((N_AGENTS, N_AGENTS))
-    bids[i], winners[i], stamps[i] = y_i, z_i, s_i
-    apply_messages_batch(
-        bids, winners, stamps, np.array([i]), np.array([k]), y_k[None], z_k[None],
-        s_k[None], np.array([5.0]), break_ties=True,
-    )  # fmt: skip
-    after = (winners[i] == z_k) & (bids[i] == y_k)
+    bids, winners = _receive(i, k, (y_i, z_i, s_i), (y_k, z_k, s_k))
+    after = (winners == z_k) & (bids == y_k)
     extra = after & ((z_i != z_k) | (y_i != y_k)) & (plain != UPDATE)
     # Every entry the plain table updates is still updated; resets are untouched; any
     # extra update was a LEAVE of the table.
     assert np.all(after[plain == UPDATE])
-    assert np.all(winners[i][plain == RESET] == NO_WINNER)
+    assert np.all(winners[plain == RESET] == NO_WINNER)
     assert np.all(plain[extra] == LEAVE)
