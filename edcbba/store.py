@@ -70,10 +70,20 @@ RUN_DTYPES = {
 }
 
 
+#: Last in every runs table, as in a successful run's row.
+_ERROR_COLUMNS = ("error", "error_details")
+
+
 def normalise_runs(frame: pd.DataFrame) -> pd.DataFrame:
-    """Give the known columns of a runs table their fixed types."""
+    """Give the known columns of a runs table their fixed types and a fixed order.
+
+    A failed run's row has no measures, so parts concatenated with a failure first
+    would put the error columns before the measures; they always go last.
+    """
     types = {c: t for c, t in RUN_DTYPES.items() if c in frame.columns}
-    return frame.astype(types)
+    last = [c for c in _ERROR_COLUMNS if c in frame.columns]
+    order = [c for c in frame.columns if c not in last] + last
+    return frame.astype(types)[order]
 
 
 class StoreConflict(RuntimeError):
