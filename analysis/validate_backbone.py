@@ -18,7 +18,7 @@ import numpy as np
 
 from edcbba.core.greedy import sequential_greedy
 from edcbba.core.score import TimeDiscountedReward
-from edcbba.run import RunSpec, run_one, simulate
+from edcbba.run import RunSpec, measure, run_one, simulate
 from edcbba.scenario import parse_scenario
 
 TEMPLATE = """
@@ -39,11 +39,14 @@ def _spec(protocol, k, n_agents, n_tasks, replicate, loss="none", p=0.0) -> RunS
 def ideal_instance(args: tuple[int, int, int, int]) -> dict:
     """One world, both protocols, plus the greedy reference."""
     k, n_agents, n_tasks, replicate = args
-    world, states, monitor, medium, _ = simulate(_spec("cbba", k, n_agents, n_tasks, replicate))
-    cbba = run_one(_spec("cbba", k, n_agents, n_tasks, replicate)).run
-    ed_result = run_one(_spec("ed-cbba", k, n_agents, n_tasks, replicate))
-    ed = ed_result.run
-    _, ed_states, _, _, _ = simulate(_spec("ed-cbba", k, n_agents, n_tasks, replicate))
+    cbba_spec = _spec("cbba", k, n_agents, n_tasks, replicate)
+    cbba_outcome = simulate(cbba_spec)
+    cbba = measure(cbba_spec, cbba_outcome).run
+    world, states = cbba_outcome.world, cbba_outcome.states
+    ed_spec = _spec("ed-cbba", k, n_agents, n_tasks, replicate)
+    ed_outcome = simulate(ed_spec)
+    ed_result = measure(ed_spec, ed_outcome)
+    ed, ed_states = ed_result.run, ed_outcome.states
     paths, _ = sequential_greedy(TimeDiscountedReward(world), k)
     cbba_paths = [s.path for s in states]
     return {

@@ -12,40 +12,20 @@ once no agent's bids or winners changed for ``quiet_rounds * round_s`` seconds.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import simpy
 
-from edcbba.core.acbba import RESET, UPDATE, acbba_apply, acbba_decide
+from edcbba.core.acbba import acbba_apply
 from edcbba.core.bundle import build_bundle, release_outbid
 from edcbba.core.convergence import team_converged
-from edcbba.core.policy import Observation, Protocol, Send
-from edcbba.core.score import TimeDiscountedReward
 from edcbba.core.state import TeamState
-from edcbba.messages import MessageSizes, state_digest
-from netsim import Radio
+from edcbba.messages import AsyncDigest, AsyncState, state_digest
+from edcbba.outcome import RoundLog, RunContext, RunLog, Sent, Termination
+from edcbba.protocols import Observation, Send
 
-
-@dataclass(frozen=True, slots=True)
-class AsyncState:
-    """A full state message in async mode: (y, z, t) of the sender when it sent."""
-
-    sender: int
-    bids: np.ndarray
-    winners: np.ndarray
-    times: np.ndarray
-    sent_s: float
-
-
-@dataclass(frozen=True, slots=True)
-class AsyncDigest:
-    """A digest beacon in async mode."""
-
-    sender: int
-    digest: int
-    sent_s: float
+__all__ = ["AsyncMonitor", "run_async"]
 
 
 @dataclass
@@ -54,10 +34,8 @@ class AsyncMonitor:
 
     env: simpy.Environment
     team: TeamState
-    termination: str
-    quiet_s: float
-    max_s: float
-    fixed_s: float | None
+    termination: Termination
+    round_s: float
     convergence_s: float | None = None
     last_change_s: float = 0.0
     done: simpy.Event = field(init=False)
@@ -78,7 +56,7 @@ class AsyncMonitor:
             team.winning_bids, team.winners, team.agents
         ):
             self.convergence_s = self.env.now
-            if self.termination == "oracle" and not self.done.triggered:
+            if self.termination.rule == "oracle" and not self.done.triggered:
                 self.done.succeed()
 
     def record(self, kind: int, size: int) -> None:
@@ -90,74 +68,49 @@ class AsyncMonitor:
 
         No polling: it wakes only at the next deadline.
         """
+        rule, round_s = self.termination, self.round_s
         while not self.done.triggered:
-            deadlines = [self.max_s]
-            if self.termination == "quiet":
-                deadlines.append(self.last_change_s + self.quiet_s)
-            if self.termination == "rounds" and self.fixed_s is not None:
-                deadlines.append(self.fixed_s)
+            deadlines = [rule.max_rounds * round_s]
+            if rule.rule == "quiet":
+                deadlines.append(self.last_change_s + rule.quiet_rounds * round_s)
+            if rule.rule == "rounds" and rule.fixed_rounds:
+                deadlines.append(rule.fixed_rounds * round_s)
             deadline = min(deadlines)
             if self.env.now >= deadline:
                 self.done.succeed()
                 return
             yield self.env.timeout(deadline - self.env.now) | self.done
 
-    def totals(self, until_s: float | None = None) -> dict[str, int]:
-        """Full messages, digests and bytes sent before ``until_s`` (all if None)."""
+    def _sent_before(self, until_s: float | None) -> Sent:
         rows = [s for s in self.sent if until_s is None or s[0] < until_s]
-        return {
-            "broadcasts": sum(1 for s in rows if s[1] == Send.FULL),
-            "digests": sum(1 for s in rows if s[1] == Send.DIGEST),
-            "bytes": sum(s[2] for s in rows),
-        }
+        return Sent(
+            sum(1 for s in rows if s[1] == Send.FULL),
+            sum(1 for s in rows if s[1] == Send.DIGEST),
+            sum(s[2] for s in rows),
+        )
 
-
-@dataclass
-class AsyncSummary:
-    """An async run's log in the shape of the sync monitor's (rounds of ``round_s``)."""
-
-    monitor: AsyncMonitor
-    round_s: float
-    end_s: float
-
-    @property
-    def convergence_time_s(self) -> float | None:
-        """When the oracle first held."""
-        return self.monitor.convergence_s
-
-    @property
-    def convergence_round(self) -> int | None:
-        """The convergence time in rounds of ``round_s``, rounded up."""
-        t = self.monitor.convergence_s
-        return None if t is None else math.ceil(t / self.round_s - 1e-9)
-
-    @property
-    def rounds(self) -> int:
-        """The run's length in rounds of ``round_s``, rounded up."""
-        return math.ceil(self.end_s / self.round_s - 1e-9)
-
-    @property
-    def log(self) -> list:
-        """Frames sent per round-long slice of time (and changes are not tracked: 0)."""
-        from edcbba.sync import RoundLog
-
-        entries = [RoundLog() for _ in range(self.rounds + 1)]
-        for t, kind, size in self.monitor.sent:
-            entry = entries[min(int(t // self.round_s), self.rounds)]
+    def run_log(self, end_s: float) -> RunLog:
+        """The run in rounds of ``round_s``: agreement and length rounded up, sends per slice."""
+        round_s = self.round_s
+        rounds = math.ceil(end_s / round_s - 1e-9)
+        entries = [RoundLog() for _ in range(rounds + 1)]
+        for t, kind, size in self.sent:
+            entry = entries[min(int(t // round_s), rounds)]
             if kind == Send.FULL:
                 entry.broadcasts += 1
             else:
                 entry.digests += 1
             entry.bytes_sent += size
-        return entries
-
-    def totals(self, upto: int | None = None) -> dict[str, int]:
-        """Sent before convergence (``upto`` = the convergence round) or in all."""
-        if upto is None:
-            return self.monitor.totals()
-        if upto == self.convergence_round:
-            return self.monitor.totals(self.monitor.convergence_s)
-        return self.monitor.totals(upto * self.round_s)
+        t = self.convergence_s
+        total = self._sent_before(None)
+        return RunLog(
+            convergence_round=None if t is None else math.ceil(t / round_s - 1e-9),
+            convergence_time_s=t,
+            rounds=rounds,
+            entries=entries,
+            to_agreement=total if t is None else self._sent_before(t),
+            total=total,
+        )
 
 
 def _stamp_local_changes(
@@ -184,157 +137,135 @@ def _vouched(times: np.ndarray, winners: np.ndarray, index: int, now_s: float) -
     return sent
 
 
-def async_agent(
-    env: simpy.Environment,
-    team: TeamState,
-    times: np.ndarray,
-    index: int,
-    radio: Radio,
-    score: TimeDiscountedReward,
-    policy: Protocol,
-    bundle_size: int,
-    round_s: float,
-    min_interval_s: float,
-    frame_s: float,
-    sizes: MessageSizes,
-    monitor: AsyncMonitor,
-):
+class _AsyncAgent:
     """One robot without rounds: wait for a message or a timer, merge, rebuild, maybe send."""
-    state = team.agents[index]
-    bids, winners, my_times = state.winning_bids, state.winners, times[index]
-    sent_history: list[AsyncState] = []
-    last_sent_s = -math.inf
-    pending: Send = Send.NOTHING
-    last_bids, last_winners = bids.copy(), winners.copy()
 
-    def local_rebuild() -> None:
-        before = (bids.copy(), winners.copy())
-        release_outbid(state)
-        build_bundle(state, score, bundle_size)
-        _stamp_local_changes(bids, winners, my_times, before, env.now)
+    def __init__(self, ctx: RunContext, times: np.ndarray, index: int, monitor: AsyncMonitor):
+        self.ctx, self.env, self.index, self.monitor = ctx, ctx.env, index, monitor
+        self.radio = ctx.radios[index]
+        self.agent = ctx.team.agents[index]
+        self.bids, self.winners = self.agent.winning_bids, self.agent.winners
+        self.times = times[index]
+        self.features = ctx.protocol.async_features()
+        self.timers = ctx.protocol.new_state()
+        self.last_sent_s = -math.inf
+        self.pending = Send.NOTHING
+        self.last_bids, self.last_winners = self.bids.copy(), self.winners.copy()
 
-    def send(kind: Send) -> None:
-        nonlocal last_sent_s
+    def rebuild(self) -> None:
+        """Release what it was outbid on, rebuild its bundle, stamp what it changed."""
+        before = (self.bids.copy(), self.winners.copy())
+        release_outbid(self.agent)
+        build_bundle(self.agent, self.ctx.score, self.ctx.bundle_size)
+        _stamp_local_changes(self.bids, self.winners, self.times, before, self.env.now)
+
+    def send(self, kind: Send) -> None:
+        """Put a full message or a digest on the air now."""
+        now, sizes = self.env.now, self.ctx.sizes
         if kind == Send.FULL:
             # A vouching agent stamps its own bids with now: a claim its holder still
             # makes is current, however old the bid (see ``_vouched``).
+            times = self.times
             sent_times = (
-                _vouched(my_times, winners, index, env.now) if policy.vouches
-                else my_times.copy()
-            )  # fmt: skip
-            message = AsyncState(index, bids.copy(), winners.copy(), sent_times, env.now)
-            radio.send(message, sizes.full)
-            sent_history.append(message)
-            del sent_history[:-2]
-            monitor.record(Send.FULL, sizes.full)
+                _vouched(times, self.winners, self.index, now)
+                if self.features.vouches
+                else times.copy()
+            )
+            message = AsyncState(self.index, self.bids.copy(), self.winners.copy(), sent_times, now)
+            self.radio.send(message, sizes.full)
+            self.features.evidence.sent(message)
+            self.monitor.record(Send.FULL, sizes.full)
         else:
-            radio.send(AsyncDigest(index, state_digest(bids, winners), env.now), sizes.digest)
-            monitor.record(Send.DIGEST, sizes.digest)
-        last_sent_s = env.now
+            digest = AsyncDigest(self.index, state_digest(self.bids, self.winners), now)
+            self.radio.send(digest, sizes.digest)
+            self.monitor.record(Send.DIGEST, sizes.digest)
+        self.last_sent_s = now
 
-    def stale(message: AsyncState, airtime_s: float) -> bool:
-        # The sender built its message after our last broadcast reached it (one frame
-        # time); if that broadcast would still change its view, it never arrived.
-        for mine in reversed(sent_history):
-            if mine.sent_s + airtime_s < message.sent_s:
-                actions, _ = acbba_decide(
-                    message.sender, index, message.bids, message.winners, message.times,
-                    mine.bids, mine.winners, mine.times,
-                )  # fmt: skip
-                return bool(np.any((actions == UPDATE) | (actions == RESET)))
-        return False
+    def note_change(self) -> bool:
+        """Tell the monitor if its bids or winners moved since it last looked."""
+        if np.array_equal(self.bids, self.last_bids) and np.array_equal(
+            self.winners, self.last_winners
+        ):
+            return False
+        self.last_bids, self.last_winners = self.bids.copy(), self.winners.copy()
+        self.monitor.changed()
+        return True
 
-    local_rebuild()
-    if not (np.array_equal(bids, last_bids) and np.array_equal(winners, last_winners)):
-        monitor.changed()
-    first = True
-    while True:
-        changed = first
-        first = False
-        rebroadcast = False
-        saw_stale = mismatch = matched = False
-        for delivery in radio.take_arrived():
+    def handle_arrived(self, changed: bool) -> Observation:
+        """Apply everything that arrived, in sender order; what the agent now observes."""
+        rebroadcast = saw_stale = mismatch = matched = False
+        for delivery in self.radio.take_arrived():
             message = delivery.payload
             if isinstance(message, AsyncDigest):
-                same = message.digest == state_digest(bids, winners)
+                same = message.digest == state_digest(self.bids, self.winners)
                 mismatch |= not same
                 matched |= same
                 continue
-            saw_stale |= policy.uses_evidence and stale(message, frame_s)
+            saw_stale |= self.features.evidence.stale(self.index, message, self.ctx.frame_s)
             moved, asked = acbba_apply(
-                index, bids, winners, my_times, message.sender,
-                message.bids, message.winners, message.times, env.now, policy.vouches,
+                self.index, self.bids, self.winners, self.times, message.sender,
+                message.bids, message.winners, message.times, self.env.now,
+                self.features.vouches,
             )  # fmt: skip
             rebroadcast |= asked
             if moved:
-                local_rebuild()
-        if not (np.array_equal(bids, last_bids) and np.array_equal(winners, last_winners)):
-            changed = True
-            last_bids, last_winners = bids.copy(), winners.copy()
-            monitor.changed()
-        round_index = int(env.now // round_s)
-        action = policy.decide(
-            Observation(
-                round_index, changed, saw_stale, mismatch, False, rebroadcast,
-                digest_match=matched and not mismatch,
-            )  # fmt: skip
-        )
-        if action != Send.NOTHING:
-            # A full message supersedes a pending digest; the newest state goes out.
-            pending = Send.FULL if Send.FULL in (action, pending) else action
-        # A tolerance, or float rounding could leave a send forever a hair too early.
-        ready_s = last_sent_s + min_interval_s
-        if pending != Send.NOTHING and env.now >= ready_s - 1e-12:
-            send(pending)
-            pending = Send.NOTHING
-        wake = [radio.inbox.get()]
-        if pending != Send.NOTHING:
+                self.rebuild()
+        changed = self.note_change() or changed
+        return Observation(
+            int(self.env.now // self.ctx.round_s), changed, saw_stale, mismatch, False,
+            rebroadcast, digest_match=matched and not mismatch,
+        )  # fmt: skip
+
+    def wake_events(self, ready_s: float) -> list[simpy.Event]:
+        """What ends its wait: a message, the end of its send interval, a timer, the end."""
+        env = self.env
+        wake = [self.radio.inbox.get()]
+        if self.pending != Send.NOTHING:
             wake.append(env.timeout(max(ready_s - env.now, 0.0)))
-        timer = policy.next_decision()
+        timer = self.ctx.protocol.next_decision(self.timers)
         if timer is not None:
-            wake.append(env.timeout(max(timer * round_s - env.now, 0.0) + 1e-9))
-        wake.append(monitor.done)
-        fired = yield simpy.AnyOf(env, wake)
-        getter = wake[0]
-        if getter in fired:
-            # Put the message back for take_arrived, which drains in sender order.
-            radio.inbox.items.insert(0, fired[getter])
-        else:
-            getter.cancel()
-        if monitor.done.triggered:
-            return
+            wake.append(env.timeout(max(timer * self.ctx.round_s - env.now, 0.0) + 1e-9))
+        wake.append(self.monitor.done)
+        return wake
+
+    def run(self):
+        """The agent's process."""
+        self.rebuild()
+        self.note_change()
+        changed = True
+        while True:
+            obs = self.handle_arrived(changed)
+            changed = False
+            action = self.ctx.protocol.decide(obs, self.timers)
+            if action != Send.NOTHING:
+                # A full message supersedes a pending digest; the newest state goes out.
+                self.pending = Send.FULL if Send.FULL in (action, self.pending) else action
+            # A tolerance, or float rounding could leave a send forever a hair too early.
+            ready_s = self.last_sent_s + self.ctx.min_interval_s
+            if self.pending != Send.NOTHING and self.env.now >= ready_s - 1e-12:
+                self.send(self.pending)
+                self.pending = Send.NOTHING
+            wake = self.wake_events(ready_s)
+            fired = yield simpy.AnyOf(self.env, wake)
+            getter = wake[0]
+            if getter in fired:
+                # Put the message back for take_arrived, which drains in sender order.
+                self.radio.inbox.items.insert(0, fired[getter])
+            else:
+                getter.cancel()
+            if self.monitor.done.triggered:
+                return
 
 
-def run_async(
-    env: simpy.Environment,
-    team: TeamState,
-    radios: Sequence[Radio],
-    score: TimeDiscountedReward,
-    policies: Sequence[Protocol],
-    bundle_size: int,
-    round_s: float,
-    min_interval_s: float,
-    frame_s: float,
-    sizes: MessageSizes,
-    monitor: AsyncMonitor,
-) -> None:
-    """Start every agent and the watchdog; run until the monitor ends the run.
-
-    ``frame_s`` is the time a full message takes to reach a neighbour (airtime plus
-    the longest propagation delay), used to judge what a neighbour should have heard.
-    """
-    times = np.zeros_like(team.winning_bids)
-    for i, radio in enumerate(radios):
-        env.process(
-            async_agent(
-                env, team, times, i, radio, score, policies[i], bundle_size, round_s,
-                min_interval_s, frame_s, sizes, monitor,
-            )  # fmt: skip
-        )
+def run_async(ctx: RunContext) -> RunLog:
+    """Start every agent and the watchdog; run until the monitor ends the run."""
+    env = ctx.env
+    monitor = AsyncMonitor(env, ctx.team, ctx.termination, ctx.round_s)
+    times = np.zeros_like(ctx.team.winning_bids)
+    for i in range(len(ctx.team.agents)):
+        env.process(_AsyncAgent(ctx, times, i, monitor).run())
     env.process(monitor.watchdog())
     env.run(until=monitor.done)
     # Oracle checks run after changes; agreement reached by a last change is seen there.
     monitor.check()
-
-
-__all__ = ["AsyncDigest", "AsyncMonitor", "AsyncState", "AsyncSummary", "run_async"]
+    return monitor.run_log(env.now)

@@ -146,7 +146,7 @@ def run(
 @app.command()
 def protocols() -> None:
     """List every protocol, one a line: its name, its parameters, what it does."""
-    from edcbba.core.policy import PROTOCOLS, protocol_parameters
+    from edcbba.protocols import PROTOCOLS, protocol_parameters
 
     for name, cls in PROTOCOLS.items():
         params = protocol_parameters(name)
@@ -220,23 +220,24 @@ def show(
         variant = resolved.model_copy(
             update={"algorithm": resolved.algorithm.model_copy(update={"protocol": protocol})}
         )
-        world, states, monitor, medium, _ = simulate(RunSpec(variant, replicate))
+        outcome = simulate(RunSpec(variant, replicate))
         # The last logged round is the one at whose start the run ended: nobody sent.
-        curves[protocol] = [entry.broadcasts for entry in monitor.log[:-1]]
+        curves[protocol] = [entry.broadcasts for entry in outcome.log.entries[:-1]]
         if drawn is None:
-            drawn = (world, states, medium, monitor, protocol)
-    world, states, medium, monitor, protocol = drawn
+            drawn = (outcome, protocol)
+    outcome, protocol = drawn
+    world, states = outcome.world, outcome.states
     target = out or scenario.with_name(f"{scenario.stem}-r{replicate}.png")
     others = ", ".join(f"{k}={v}" for k, v in swept.items() if k != "algorithm.protocol")
     draw_allocation(
         world.agent_positions_m,
         world.task_positions_m,
-        list(medium.graph().edges()),
+        list(outcome.graph.edges()),
         [s.path for s in states],
         curves,
         f"{sc.name}, replicate {replicate}{', ' + others if others else ''}: "
         f"{world.n_agents} agents, {world.n_tasks} tasks, K = {resolved.algorithm.bundle_size}; "
-        f"paths by {protocol.upper()}, agreement at round {monitor.convergence_round}",
+        f"paths by {protocol.upper()}, agreement at round {outcome.log.convergence_round}",
         target,
         resolved.world.area_m,
     )

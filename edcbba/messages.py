@@ -1,4 +1,8 @@
-"""The wire format of a CBBA state message, so that its size is measured, not guessed.
+"""The messages agents send: their payload objects, and the wire format that sizes them.
+
+The medium carries payload objects by reference (`StateMessage`, `DigestMessage` in
+sync mode; `AsyncState`, `AsyncDigest` in async mode); their sizes come from the
+encodings below, so that a message's size is measured, not guessed.
 
 Two kinds. A full message carries the sender's (y, z, s): a header (kind u8, sender u16, N_t u16,
 N_a u16), then y as float64 per task, z as int16 per task (-1 for none), s as float64
@@ -10,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import struct
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,14 +74,6 @@ def encode_digest(sender: int, digest: int) -> bytes:
     return _DIGEST.pack(KIND_DIGEST, sender, digest)
 
 
-def decode_digest(data: bytes) -> tuple[int, int]:
-    """Inverse of :func:`encode_digest`: ``(sender, digest)``."""
-    kind, sender, digest = _DIGEST.unpack(data)
-    if kind != KIND_DIGEST:
-        raise ValueError(f"message kind {kind} is not a digest")
-    return sender, digest
-
-
 def digest_message_bytes() -> int:
     """Size of a digest beacon, measured by encoding one."""
     return len(encode_digest(0, 0))
@@ -100,3 +97,81 @@ class MessageSizes:
         if with_neighbours:
             full += len(np.packbits(np.zeros(n_agents, dtype=bool)).tobytes())
         return cls(full, digest_message_bytes())
+
+
+# Payloads -----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class StateMessage:
+    """A full state message: row ``sender`` of the team's snapshot taken when it was sent.
+
+    The snapshot arrays are never changed after the round that made them, so many
+    messages can share them; the consensus phase then gathers a batch of messages with
+    one index operation instead of stacking them one by one.
+
+    Attributes:
+        snapshot: (y, z, s) of the whole team when the message was sent.
+        sender: the sending agent.
+        round_index: the round it was sent in.
+        neighbours: the sender's known neighbours (relay pruning), or None.
+    """
+
+    snapshot: tuple[np.ndarray, np.ndarray, np.ndarray]
+    sender: int
+    round_index: int
+    neighbours: np.ndarray | None = None
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(y_k, z_k, s_k) of the sender."""
+        bids, winners, stamps = self.snapshot
+        return bids[self.sender], winners[self.sender], stamps[self.sender]
+
+
+@dataclass(frozen=True, slots=True)
+class DigestMessage:
+    """A digest beacon: the hash of the sender's (y, z) when it was sent."""
+
+    sender: int
+    digest: int
+    round_index: int
+
+
+def stack_states(
+    messages: Sequence[StateMessage],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(y, z, s) of several full messages as (B, ...) arrays, one index per shared snapshot."""
+    groups: dict[int, tuple[tuple, list[int], list[int]]] = {}
+    for n, message in enumerate(messages):
+        entry = groups.setdefault(id(message.snapshot), (message.snapshot, [], []))
+        entry[1].append(n)
+        entry[2].append(message.sender)
+    if len(groups) == 1:
+        snapshot, _, senders = next(iter(groups.values()))
+        return snapshot[0][senders], snapshot[1][senders], snapshot[2][senders]
+    first = messages[0].snapshot
+    out = tuple(np.empty((len(messages), *a.shape[1:]), dtype=a.dtype) for a in first)
+    for snapshot, positions, senders in groups.values():
+        for n in range(3):
+            out[n][positions] = snapshot[n][senders]
+    return out  # type: ignore[return-value]
+
+
+@dataclass(frozen=True, slots=True)
+class AsyncState:
+    """A full state message in async mode: (y, z, t) of the sender when it sent."""
+
+    sender: int
+    bids: np.ndarray
+    winners: np.ndarray
+    times: np.ndarray
+    sent_s: float
+
+
+@dataclass(frozen=True, slots=True)
+class AsyncDigest:
+    """A digest beacon in async mode."""
+
+    sender: int
+    digest: int
+    sent_s: float

@@ -16,12 +16,13 @@ from pydantic import (
     BaseModel,
     ConfigDict,
     Field,
+    PrivateAttr,
     ValidationError,
     field_validator,
     model_validator,
 )
 
-from edcbba.core.policy import PROTOCOLS, make_protocol, parse_protocol
+from edcbba.protocols import PROTOCOLS, make_protocol, parse_protocol
 from netsim import ChannelConfig, ChannelConfigError, channel_config_from_mapping
 
 
@@ -148,15 +149,6 @@ class AlgorithmConfig(_Strict):
         return self
 
 
-def _check_channel(value: dict[str, Any]) -> dict[str, Any]:
-    """The channel section is validated by netsim itself, the one owner of its keys."""
-    try:
-        channel_config_from_mapping(value)
-    except ChannelConfigError as exc:
-        raise ValueError(str(exc)) from None
-    return value
-
-
 #: Keys that describe the batch rather than a run, so they cannot be swept.
 _UNSWEEPABLE = {"name", "seed", "replicates", "sweep"}
 
@@ -176,15 +168,22 @@ class Scenario(_Strict):
     )
     sweep: dict[str, list[Any]] = Field(default_factory=dict)
 
-    @field_validator("channel")
-    @classmethod
-    def _channel_valid(cls, value: dict[str, Any]) -> dict[str, Any]:
-        return _check_channel(value)
+    # The channel section parsed by netsim, once, when the scenario is validated.
+    _channel_config: ChannelConfig = PrivateAttr()
+
+    @model_validator(mode="after")
+    def _channel_valid(self) -> Scenario:
+        # netsim validates the channel section: it is the one owner of its keys.
+        try:
+            self._channel_config = channel_config_from_mapping(self.channel)
+        except ChannelConfigError as exc:
+            raise ValueError(str(exc)) from None
+        return self
 
     @property
     def channel_config(self) -> ChannelConfig:
         """The medium's configuration: the preset, if any, with the given keys over it."""
-        return channel_config_from_mapping(self.channel)
+        return self._channel_config
 
     @field_validator("sweep")
     @classmethod

@@ -36,42 +36,11 @@ import pandas as pd
 
 from edcbba.run import RunResult, RunSpec
 from edcbba.scenario import Scenario
+from edcbba.schema import ERROR_COLUMNS, RUN_DTYPES, TABLE_COLUMNS, table_columns
 
-TABLES = ("runs", "assignments", "worlds", "rounds")
-COLUMNS = {
-    "assignments": ["run_id", "agent", "order", "task", "bid"],
-    "worlds": ["run_id", "kind", "id", "x", "y"],
-    "rounds": ["run_id", "round", "broadcasts", "digests", "changed_agents"],
-}
-
-
-_INT = (
-    "replicate seed n_agents n_tasks bundle_size convergence_round rounds broadcasts "
-    "broadcasts_total digests digests_total messages_full messages_digest message_bytes "
-    "digest_bytes bytes_sent bytes_sent_total receptions "
-    "transmissions frames drops_range drops_loss drops_collision drops_half_duplex "
-    "drops_sensitivity drops_sinr drops_mac_give_up drops_superseded "
-    "assigned_tasks n_min conflicts disagreements unassigned_claims "
-    "diameter round_bound"
-).split()
-_FLOAT = (
-    "range_m bitrate_bps loss_p loss_mean busy_fraction convergence_time_s airtime_s "
-    "total_score total_distance_m "
-    "wall_time_s"
-).split()
-_TEXT = "run_id scenario protocol mode loss_model reception mac error error_details".split()
-#: Column types of runs.parquet: nullable, so that a failed run's empty measures and a
-#: chunk of all-empty values give the same types whichever worker wrote the chunk.
-RUN_DTYPES = {
-    **dict.fromkeys(_INT, "Int64"),
-    **dict.fromkeys(_FLOAT, "Float64"),
-    **dict.fromkeys(_TEXT, "string"),
-    "converged": "boolean",
-}
-
-
-#: Last in every runs table, as in a successful run's row.
-_ERROR_COLUMNS = ("error", "error_details")
+#: Column names of the fixed-column tables.
+COLUMNS = {name: table_columns(name) for name in TABLE_COLUMNS}
+_ERROR_COLUMNS = tuple(c.name for c in ERROR_COLUMNS)
 
 
 def normalise_runs(frame: pd.DataFrame) -> pd.DataFrame:

@@ -1,4 +1,4 @@
-"""Pure CBBA / ED-CBBA logic: scoring, bundle construction, consensus, send policies.
+"""Pure CBBA / ED-CBBA logic: scoring, bundle construction, consensus, convergence.
 
 Symbols of the papers map to names once, here:
 
@@ -16,25 +16,21 @@ from edcbba.core.bundle import build_bundle, release_outbid
 from edcbba.core.consensus import LEAVE, RESET, UPDATE, apply_message, decide
 from edcbba.core.convergence import allocation_conflicts, is_converged
 from edcbba.core.greedy import sequential_greedy
-from edcbba.core.policy import PROTOCOLS, Protocol, make_protocol
 from edcbba.core.score import TimeDiscountedReward, World
 from edcbba.core.state import NO_WINNER, AgentState
 
 __all__ = [
     "LEAVE",
     "NO_WINNER",
-    "PROTOCOLS",
     "RESET",
     "UPDATE",
     "AgentState",
-    "Protocol",
     "TimeDiscountedReward",
     "World",
     "allocation_conflicts",
     "apply_message",
     "build_bundle",
     "decide",
-    "make_protocol",
     "is_converged",
     "release_outbid",
     "sequential_greedy",

@@ -40,17 +40,6 @@ class AgentState:
             timestamps=np.zeros(n_agents, dtype=np.float64),
         )
 
-    def copy(self) -> AgentState:
-        """A deep copy (arrays and lists are not shared)."""
-        return AgentState(
-            self.index,
-            self.winning_bids.copy(),
-            self.winners.copy(),
-            self.timestamps.copy(),
-            list(self.bundle),
-            list(self.path),
-        )
-
 
 @dataclass
 class TeamState:

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from edcbba.core.policy import PROTOCOLS
+from edcbba.protocols import PROTOCOLS
 from edcbba.messages import digest_message_bytes, state_digest, state_message_bytes
 from edcbba.run import RunSpec, run_one
 from tests.conftest import scenario

@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from edcbba.core.state import NO_WINNER, TeamState
-from edcbba.sync import StateMessage, _covered_relays
+from edcbba.messages import StateMessage
+from edcbba.protocols.features import covered_relays
 from netsim import Delivery
 
 N = 4  # relay 0; senders 1 and 2; agent 3 a neighbour of all
@@ -44,29 +45,29 @@ def _setup(reported: dict[int, list[int]]):
 
 def test_relay_is_covered_when_every_neighbour_heard_every_sender():
     args = _setup({1: [0, 2, 3], 2: [0, 1, 3]})
-    assert _covered_relays(*args).tolist() == [True, False, False, False]
+    assert covered_relays(*args).tolist() == [True, False, False, False]
 
 
 def test_a_sender_that_did_not_hear_the_other_sender_needs_the_relay():
     # Agent 1 is not a neighbour of 2: it has its own entry but not 2's.
     args = _setup({1: [0, 3], 2: [0, 3]})
-    assert not _covered_relays(*args)[0]
+    assert not covered_relays(*args)[0]
 
 
 def test_a_neighbour_that_heard_neither_needs_the_relay():
     args = _setup({1: [0, 2], 2: [0, 1]})
-    assert not _covered_relays(*args)[0]
+    assert not covered_relays(*args)[0]
 
 
 def test_an_entry_no_message_carried_is_news():
     team, changed, last_bids, last_winners, causes, heard = _setup({1: [0, 2, 3], 2: [0, 1, 3]})
     # The relay's entry for task 1 is not what sender 2 sent (a table reset, say).
     team.winning_bids[0, 1], team.winners[0, 1] = 4.0, 3
-    assert not _covered_relays(team, changed, last_bids, last_winners, causes, heard)[0]
+    assert not covered_relays(team, changed, last_bids, last_winners, causes, heard)[0]
 
 
 def test_own_bids_are_always_news():
     team, changed, last_bids, last_winners, causes, heard = _setup({1: [0, 2, 3], 2: [0, 1, 3]})
     last_winners[0, 1] = 0  # the relay held task 1 before: losing it is its own news
     last_bids[0, 1] = 3.0
-    assert not _covered_relays(team, changed, last_bids, last_winners, causes, heard)[0]
+    assert not covered_relays(team, changed, last_bids, last_winners, causes, heard)[0]

@@ -11,7 +11,7 @@ import pytest
 
 from edcbba.core.greedy import sequential_greedy
 from edcbba.core.score import TimeDiscountedReward
-from edcbba.run import RunSpec, run_one, simulate
+from edcbba.run import RunSpec, measure, run_one, simulate
 from tests.conftest import scenario
 
 
@@ -37,8 +37,9 @@ CASES = [(k, r, n_t) for k in (1, 2, 3, 4) for r in range(6) for n_t in (12, 30)
 
 @pytest.mark.parametrize(("k", "replicate", "n_tasks"), CASES)
 def test_converges_conflict_free_within_the_bound(k, replicate, n_tasks):
-    world, states, monitor, medium, _ = simulate(_spec("cbba", k, replicate, n_tasks=n_tasks))
-    run = run_one(_spec("cbba", k, replicate, n_tasks=n_tasks)).run
+    spec = _spec("cbba", k, replicate, n_tasks=n_tasks)
+    outcome = simulate(spec)
+    run, states = measure(spec, outcome).run, outcome.states
     n_min = min(n_tasks, k * 8)
     assert run["converged"]
     assert run["conflicts"] == 0
@@ -53,7 +54,8 @@ def test_allocation_mostly_equals_sequential_greedy():
     K >= 3). Most instances agree exactly; all agree in total score to within 2%."""
     agree = 0
     for k, replicate, n_tasks in CASES:
-        world, states, *_ = simulate(_spec("cbba", k, replicate, n_tasks=n_tasks))
+        outcome = simulate(_spec("cbba", k, replicate, n_tasks=n_tasks))
+        world, states = outcome.world, outcome.states
         score = TimeDiscountedReward(world)
         paths, winners = sequential_greedy(score, k)
         agree += [s.path for s in states] == paths
@@ -96,9 +98,10 @@ def test_termination_rules():
     assert oracle["rounds"] == oracle["convergence_round"]
     fixed = run_one(_spec("cbba", 2, 0, extra=", termination: rounds, rounds: 40")).run
     assert fixed["rounds"] == 40 and fixed["broadcasts_total"] == 8 * 40
-    quiet = run_one(_spec("cbba", 2, 0, extra=", quiet_rounds: 5")).run
-    world, states, monitor, _, _ = simulate(_spec("cbba", 2, 0, extra=", quiet_rounds: 5"))
-    last_change = max(r for r, entry in enumerate(monitor.log) if entry.changed_agents)
+    spec = _spec("cbba", 2, 0, extra=", quiet_rounds: 5")
+    outcome = simulate(spec)
+    quiet = measure(spec, outcome).run
+    last_change = max(r for r, entry in enumerate(outcome.log.entries) if entry.changed_agents)
     assert quiet["rounds"] == last_change + 5
     assert quiet["convergence_round"] == oracle["convergence_round"]
     # Default quiet window: N_a rounds.

@@ -1,10 +1,12 @@
-"""Send policies: each protocol's rule, its parameters, and the protocol string form."""
+"""Protocols: each one's send rule, its parameters, and the protocol string form."""
 
 from __future__ import annotations
 
 import pytest
 
-from edcbba.core.policy import (
+import dataclasses
+
+from edcbba.protocols import (
     PROTOCOLS,
     Observation,
     Send,
@@ -14,12 +16,23 @@ from edcbba.core.policy import (
 )
 
 
+class Agent:
+    """One agent of a team running ``text``: the team's protocol and its own timers."""
+
+    def __init__(self, text, params=None):
+        self.protocol = make_protocol(text, params)
+        self.state = self.protocol.new_state()
+
+    def decide(self, observation):
+        return self.protocol.decide(observation, self.state)
+
+
 def obs(r, changed=False, stale=False, mismatch=False, covered=False, match=False):
     return Observation(r, changed, stale, mismatch, covered, digest_match=match)
 
 
 def test_cbba_always_and_ed_cbba_on_change_only():
-    cbba, ed = make_protocol("cbba"), make_protocol("ed-cbba")
+    cbba, ed = Agent("cbba"), Agent("ed-cbba")
     assert [cbba.decide(obs(r)) for r in range(3)] == [Send.FULL] * 3
     assert ed.decide(obs(0, changed=True)) == Send.FULL
     assert ed.decide(obs(1)) == Send.NOTHING
@@ -28,23 +41,23 @@ def test_cbba_always_and_ed_cbba_on_change_only():
 
 
 def test_stale_variant_repeats_on_evidence():
-    p = make_protocol("ed-cbba-stale")
+    p = Agent("ed-cbba-stale")
     assert p.decide(obs(0)) == Send.NOTHING
     assert p.decide(obs(1, stale=True)) == Send.FULL
     assert p.decide(obs(2, changed=True)) == Send.FULL
 
 
 def test_heartbeat_fills_silences_of_its_period():
-    p = make_protocol("ed-cbba-heartbeat(period_rounds=3)")
+    p = Agent("ed-cbba-heartbeat(period_rounds=3)")
     sent = [p.decide(obs(r, changed=(r == 0))) for r in range(10)]
     assert [r for r, s in enumerate(sent) if s == Send.FULL] == [0, 3, 6, 9]
-    p = make_protocol("ed-cbba-heartbeat", {"period_rounds": 4})
+    p = Agent("ed-cbba-heartbeat", {"period_rounds": 4})
     sent = [p.decide(obs(r, changed=r in (0, 2))) for r in range(8)]
     assert [r for r, s in enumerate(sent) if s == Send.FULL] == [0, 2, 6]
 
 
 def test_digest_beacons_back_off_once_a_neighbour_shows_the_new_state():
-    p = make_protocol("ed-cbba-digest(min_interval=1, max_interval=4)")
+    p = Agent("ed-cbba-digest(min_interval=1, max_interval=4)")
     assert p.decide(obs(0, changed=True)) == Send.FULL
     # No neighbour has shown it has the new state: beacon every round.
     assert [p.decide(obs(r)) for r in (1, 2, 3)] == [Send.DIGEST] * 3
@@ -56,7 +69,7 @@ def test_digest_beacons_back_off_once_a_neighbour_shows_the_new_state():
 
 
 def test_an_inconsistency_holds_the_beacon_at_its_shortest_until_agreement():
-    p = make_protocol("ed-cbba-digest(min_interval=1, max_interval=4)")
+    p = Agent("ed-cbba-digest(min_interval=1, max_interval=4)")
     p.decide(obs(0, changed=True))
     for r in range(1, 20):
         p.decide(obs(r, match=(r == 1)))
@@ -72,7 +85,7 @@ def test_an_inconsistency_holds_the_beacon_at_its_shortest_until_agreement():
 
 
 def test_digest_mismatch_and_stale_evidence_trigger_full_state():
-    p = make_protocol("ed-cbba-digest")
+    p = Agent("ed-cbba-digest")
     assert p.decide(obs(0, changed=True)) == Send.FULL
     # A mismatch right after sending the full state needs no second one.
     assert p.decide(obs(1, mismatch=True)) != Send.FULL
@@ -81,13 +94,13 @@ def test_digest_mismatch_and_stale_evidence_trigger_full_state():
 
 
 def test_pruned_relay_is_not_sent_but_shortens_the_beacon_interval():
-    p = make_protocol("ed-cbba-digest(max_interval=8)")
+    p = Agent("ed-cbba-digest(max_interval=8)")
     for r in range(12):
         p.decide(obs(r, changed=(r == 0)))
     # Covered relay: nothing new for the neighbours, but listen closely again.
     assert p.decide(obs(12, changed=True, covered=True)) == Send.NOTHING
     assert p.decide(obs(13)) == Send.DIGEST
-    unpruned = make_protocol("ed-cbba-digest(prune_relays=False)")
+    unpruned = Agent("ed-cbba-digest(prune_relays=False)")
     assert unpruned.decide(obs(0, changed=True, covered=True)) == Send.FULL
 
 
@@ -126,3 +139,27 @@ def test_every_protocol_lists_its_parameters():
     assert protocol_parameters("cbba") == {}
     for name, cls in PROTOCOLS.items():
         assert cls.summary and cls.name == name
+
+
+def test_a_protocol_is_frozen_parameters_and_each_agent_keeps_its_own_timers():
+    protocol = make_protocol("ed-cbba-heartbeat(period_rounds=2)")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        protocol.period_rounds = 5
+    first, second = protocol.new_state(), protocol.new_state()
+    assert protocol.decide(obs(0, changed=True), first) == Send.FULL
+    # The second agent's timer did not move: it has not sent yet, so it is overdue.
+    assert protocol.decide(obs(1), second) == Send.FULL
+    assert protocol.decide(obs(1), first) == Send.NOTHING
+    assert protocol.next_decision(first) == 2 and protocol.next_decision(second) == 3
+
+
+def test_features_follow_the_parameters():
+    pruned = make_protocol("ed-cbba-digest").sync_features(4)
+    unpruned = make_protocol("ed-cbba-digest(prune_relays=False, break_ties=False)")
+    assert pruned.pruning.carries_neighbours and pruned.break_ties
+    assert not unpruned.sync_features(4).pruning.carries_neighbours
+    assert not unpruned.sync_features(4).break_ties
+    plain = make_protocol("ed-cbba").sync_features(4)
+    assert not plain.pruning.carries_neighbours and not plain.break_ties
+    assert make_protocol("ed-cbba-digest").async_features().vouches
+    assert not make_protocol("cbba").async_features().vouches

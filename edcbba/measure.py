@@ -1,0 +1,180 @@
+"""Measure one run: every results row of a run, built from its spec and its outcome.
+
+The columns are those of `edcbba.schema`, in its order; a test holds the two together.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from edcbba.core.convergence import allocation_conflicts, disagreements
+from edcbba.core.score import TimeDiscountedReward
+from edcbba.core.state import NO_WINNER
+from edcbba.outcome import Outcome
+from edcbba.scenario import Scenario
+from edcbba.spec import RunSpec
+
+__all__ = ["RunResult", "failed_result", "measure", "spec_columns"]
+
+
+@dataclass
+class RunResult:
+    """The rows one run contributes to each results table."""
+
+    run: dict[str, Any]
+    assignments: list[dict[str, Any]] = field(default_factory=list)
+    world: list[dict[str, Any]] = field(default_factory=list)
+    rounds: list[dict[str, Any]] = field(default_factory=list)
+
+
+def spec_columns(spec: RunSpec) -> dict[str, Any]:
+    """Identifiers and parameters of a run: the leading columns of its row."""
+    sc = spec.scenario
+    channel = sc.channel_config
+    row: dict[str, Any] = {
+        "run_id": spec.run_id,
+        "scenario": sc.name,
+        "replicate": spec.replicate,
+        "seed": sc.seed,
+        "protocol": sc.algorithm.protocol,
+        "mode": sc.algorithm.mode,
+        "n_agents": sc.world.agents.count,
+        "n_tasks": sc.world.tasks.count,
+        "bundle_size": sc.algorithm.bundle_size,
+        "range_m": channel.range_m,
+        "bitrate_bps": channel.bitrate_bps,
+        "loss_model": channel.loss.model,
+        "loss_p": channel.loss.p,
+        "loss_mean": channel.loss.mean_loss(),
+        "reception": channel.reception,
+        "mac": channel.mac.kind,
+    }
+    # The swept values as the schema resolved them (a YAML 0 for a float key is 0.0).
+    row.update({key: _resolved(sc, key) for key, _ in spec.swept})
+    return row
+
+
+def _resolved(scenario: Scenario, dotted: str) -> Any:
+    parts = dotted.split(".")
+    node: Any = scenario
+    if parts[0] == "channel":
+        # As the medium sees it (preset and defaults applied), where it is a field there.
+        node, parts = scenario.channel_config, parts[1:]
+    for part in parts:
+        if isinstance(node, dict):
+            node = node.get(part)
+        elif hasattr(node, part):
+            node = getattr(node, part)
+        else:
+            return _raw(scenario, dotted)
+    return node
+
+
+def _raw(scenario: Scenario, dotted: str) -> Any:
+    node: Any = scenario.model_dump()
+    for part in dotted.split("."):
+        node = node.get(part) if isinstance(node, dict) else None
+    return node
+
+
+def failed_result(spec: RunSpec, error: str, details: str = "") -> RunResult:
+    """The row of a run that raised: its parameters and the error, no measures."""
+    row = spec_columns(spec)
+    row["error"] = error
+    row["error_details"] = details
+    return RunResult(row)
+
+
+def _diameter(graph: nx.Graph) -> int | None:
+    if graph.number_of_nodes() == 0 or not nx.is_connected(graph):
+        return None
+    return int(nx.diameter(graph))
+
+
+def _measures(spec: RunSpec, outcome: Outcome, held: set[int]) -> dict[str, Any]:
+    """The measure columns of a completed run, in the schema's order (wall time apart)."""
+    log, net, sizes, states = outcome.log, outcome.channel, outcome.sizes, outcome.states
+    world = outcome.world
+    score = TimeDiscountedReward(world)
+    n_min = min(world.n_tasks, spec.scenario.algorithm.bundle_size * world.n_agents)
+    diameter = _diameter(outcome.graph)
+    upto, total = log.to_agreement, log.total
+    return {
+        "converged": log.converged,
+        "convergence_round": log.convergence_round,
+        "convergence_time_s": log.convergence_time_s,
+        "rounds": log.rounds,
+        "broadcasts": upto.broadcasts,
+        "broadcasts_total": total.broadcasts,
+        "digests": upto.digests,
+        "digests_total": total.digests,
+        "messages_full": total.broadcasts,
+        "messages_digest": total.digests,
+        "message_bytes": sizes.full,
+        "digest_bytes": sizes.digest,
+        "bytes_sent": upto.bytes,
+        "bytes_sent_total": total.bytes,
+        "transmissions": int(net["transmissions"]),
+        "frames": int(net["frames"]),
+        "receptions": int(net["receptions"]),
+        **{key: int(value) for key, value in net.items() if key.startswith("drops_")},
+        "airtime_s": float(net["airtime_s"]),
+        "busy_fraction": float(net["busy_fraction"]),
+        "total_score": float(sum(score.path_score(s.index, s.path) for s in states)),
+        "total_distance_m": float(sum(score.path_length_m(s.index, s.path) for s in states)),
+        "assigned_tasks": len(held),
+        "n_min": n_min,
+        "conflicts": allocation_conflicts(states),
+        "disagreements": disagreements(states),
+        "unassigned_claims": int(sum(np.count_nonzero(s.winners == NO_WINNER) for s in states)),
+        "diameter": diameter,
+        "round_bound": n_min * diameter if diameter is not None else None,
+    }
+
+
+def measure(spec: RunSpec, outcome: Outcome, wall_time_s: float | None = None) -> RunResult:
+    """Every results row of a completed run.
+
+    Args:
+        spec: the run's specification.
+        outcome: what its simulation produced.
+        wall_time_s: how long the run took on its worker, if measured.
+    """
+    run_id = spec.run_id
+    assignments = [
+        {
+            "run_id": run_id,
+            "agent": state.index,
+            "order": order,
+            "task": int(task),
+            "bid": float(state.winning_bids[task]),
+        }
+        for state in outcome.states
+        for order, task in enumerate(state.path)
+    ]
+    row = spec_columns(spec)
+    row.update(_measures(spec, outcome, {a["task"] for a in assignments}))
+    row.update({"wall_time_s": wall_time_s, "error": None, "error_details": None})
+    world = outcome.world
+    world_rows = [
+        {"run_id": run_id, "kind": "agent", "id": i, "x": float(x), "y": float(y)}
+        for i, (x, y) in enumerate(world.agent_positions_m)
+    ] + [
+        {"run_id": run_id, "kind": "task", "id": j, "x": float(x), "y": float(y)}
+        for j, (x, y) in enumerate(world.task_positions_m)
+    ]
+    round_rows = [
+        {
+            "run_id": run_id,
+            "round": r,
+            "broadcasts": entry.broadcasts,
+            "digests": entry.digests,
+            "changed_agents": entry.changed_agents,
+        }
+        for r, entry in enumerate(outcome.log.entries)
+    ]
+    return RunResult(row, assignments, world_rows, round_rows)

@@ -1,0 +1,155 @@
+"""What the drivers are given and what a simulation produced.
+
+`RunContext` is everything the sync and async drivers share (the team, its radios, the
+scoring, the protocol, the limits); `Termination` the rule that ends a run. A driver
+returns a `RunLog`, and `edcbba.simulate.simulate` wraps it with the final states and
+the channel's counters into an `Outcome`, which `edcbba.measure.measure` turns into
+results rows.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import networkx as nx
+import simpy
+
+from edcbba.core.score import TimeDiscountedReward, World
+from edcbba.core.state import AgentState, TeamState
+from edcbba.messages import MessageSizes
+from edcbba.protocols import Protocol
+from netsim import Radio
+
+__all__ = ["Outcome", "RoundLog", "RunContext", "RunLog", "Sent", "Termination"]
+
+
+@dataclass(frozen=True)
+class Termination:
+    """When a run ends, in rounds (async mode: in units of ``round_s``).
+
+    Attributes:
+        rule: ``quiet`` (no agent's bids or winners changed for `quiet_rounds`),
+            ``oracle`` (at agreement) or ``rounds`` (after `fixed_rounds`).
+        quiet_rounds: the quiet window.
+        max_rounds: the cap, whatever the rule.
+        fixed_rounds: the run length for rule ``rounds``.
+    """
+
+    rule: str
+    quiet_rounds: int
+    max_rounds: int
+    fixed_rounds: int | None = None
+
+
+@dataclass(frozen=True)
+class RunContext:
+    """What a driver needs to run a team: shared by the sync and async drivers.
+
+    Attributes:
+        env: the SimPy environment.
+        team: every agent's view, one row per agent.
+        radios: each agent's radio, by agent id.
+        score: the scoring function bundles are built with.
+        protocol: the team's protocol (its parameters; agents keep their own timers).
+        bundle_size: K.
+        round_s: the length of a round (async mode: the unit of protocol timers).
+        sizes: the bytes of a full message and of a digest.
+        termination: the rule that ends the run.
+        min_interval_s: async mode: the shortest time between two sends of an agent.
+        frame_s: async mode: the time a full message takes to reach a neighbour.
+    """
+
+    env: simpy.Environment
+    team: TeamState
+    radios: Sequence[Radio]
+    score: TimeDiscountedReward
+    protocol: Protocol
+    bundle_size: int
+    round_s: float
+    sizes: MessageSizes
+    termination: Termination
+    min_interval_s: float = 0.0
+    frame_s: float = 0.0
+
+
+@dataclass
+class RoundLog:
+    """What was sent, and how many agents changed, in one round."""
+
+    broadcasts: int = 0
+    digests: int = 0
+    bytes_sent: int = 0
+    changed_agents: int = 0
+
+
+@dataclass(frozen=True)
+class Sent:
+    """Counts of what the agents sent over some stretch of a run.
+
+    Attributes:
+        broadcasts: full messages.
+        digests: digest beacons.
+        bytes: message bytes of both kinds (headers excluded).
+    """
+
+    broadcasts: int
+    digests: int
+    bytes: int
+
+    @classmethod
+    def of(cls, entries: Sequence[RoundLog]) -> Sent:
+        """The sums over some rounds' logs."""
+        return cls(
+            sum(e.broadcasts for e in entries),
+            sum(e.digests for e in entries),
+            sum(e.bytes_sent for e in entries),
+        )
+
+
+@dataclass(frozen=True)
+class RunLog:
+    """A driver's record of a run.
+
+    Attributes:
+        convergence_round: the first round whose start state satisfied the oracle
+            (async: the agreement time in rounds, rounded up), None if never.
+        convergence_time_s: the simulated time of agreement, None if never.
+        rounds: the round at whose start the run ended.
+        entries: one `RoundLog` per round, the last one the round the run ended in.
+        to_agreement: sent before agreement (everything, if the team never agreed).
+        total: sent up to termination.
+    """
+
+    convergence_round: int | None
+    convergence_time_s: float | None
+    rounds: int
+    entries: list[RoundLog]
+    to_agreement: Sent
+    total: Sent
+
+    @property
+    def converged(self) -> bool:
+        """Whether the oracle ever held."""
+        return self.convergence_round is not None
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What a simulation produced.
+
+    Attributes:
+        world: the instance (positions, values, scoring parameters).
+        states: every agent's final view, bundle and path.
+        log: the driver's `RunLog`.
+        channel: the medium's counters (`netsim.Medium.counts`).
+        graph: the communication graph the medium used.
+        sizes: the bytes of a full message and of a digest.
+    """
+
+    world: World
+    states: list[AgentState]
+    log: RunLog
+    channel: dict[str, float | int]
+    graph: nx.Graph
+    sizes: MessageSizes

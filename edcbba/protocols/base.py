@@ -1,0 +1,88 @@
+"""What every protocol shares: the send decision, what an agent observes, the base class.
+
+A protocol is a frozen dataclass of its parameters, one object for the whole team. What
+changes as a run goes on (a heartbeat's last send, a digest timer) is each agent's own
+state, made by `Protocol.new_state` and passed to `Protocol.decide`. The drivers
+(`edcbba.sync`, `edcbba.asyncmode`) ask the protocol for the extra work it needs done
+each round or after each event (`Protocol.sync_features`, `Protocol.async_features`);
+by default it needs none.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+from edcbba.protocols.features import AsyncFeatures, SyncFeatures
+
+__all__ = ["Observation", "Protocol", "Send"]
+
+
+class Send(enum.IntEnum):
+    """What an agent puts on the air this time."""
+
+    NOTHING = 0
+    FULL = 1
+    DIGEST = 2
+
+
+@dataclass(slots=True)
+class Observation:
+    """What an agent knows when it decides whether to send.
+
+    Attributes:
+        round_index: the round (sync) or the elapsed time in rounds of ``round_s``
+            (async).
+        changed: its winning bids or winners differ from when it last decided.
+        stale_neighbour: a full message it just applied shows the sender had not
+            received what this agent last broadcast (that information would still
+            change the sender's view). Computed only for protocols whose features
+            include stale evidence.
+        digest_mismatch: a digest it just received differs from its own state's.
+        covered_relay: it changed only by adopting what some neighbours broadcast, and
+            every neighbour it knows of is a neighbour of each of them (so, barring
+            loss, already has it): the self-pruning rule of flooding.
+        rebroadcast: the consensus rules ask for a rebroadcast. Always true in sync mode
+            (CBBA sends every round); in async mode, ACBBA's table decides.
+        digest_match: it heard digests and every one equalled its own state's.
+    """
+
+    round_index: int
+    changed: bool
+    stale_neighbour: bool = False
+    digest_mismatch: bool = False
+    covered_relay: bool = False
+    rebroadcast: bool = True
+    digest_match: bool = False
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """Base of the protocols; each subclass sets ``name`` and ``summary`` and decides."""
+
+    name: ClassVar[str] = ""
+    summary: ClassVar[str] = ""
+
+    def new_state(self) -> Any:
+        """One agent's timers, fresh at the start of a run (None if it keeps none)."""
+        return None
+
+    def decide(self, obs: Observation, state: Any) -> Send:
+        """What to send now; may update the agent's ``state``."""
+        raise NotImplementedError
+
+    def next_decision(self, state: Any) -> int | None:
+        """The round at which the agent wants to decide again even if nothing arrives.
+
+        Its timers, in async mode; None if it only reacts to messages.
+        """
+        return None
+
+    def sync_features(self, n_agents: int) -> SyncFeatures:
+        """The per-round work the sync driver does for this protocol."""
+        return SyncFeatures.none(n_agents)
+
+    def async_features(self) -> AsyncFeatures:
+        """The per-agent work the async driver does for this protocol."""
+        return AsyncFeatures.none()

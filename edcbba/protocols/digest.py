@@ -1,0 +1,125 @@
+"""``ed-cbba-digest``: this project's loss-robust protocol.
+
+ED-CBBA plus the stale-evidence repair, plus a digest beacon (a hash of y and z) on a
+Trickle-like timer (RFC 6206): the interval stays at ``min_interval`` while the agent is
+at odds with a neighbour (it heard an inconsistency, or its own news has not yet been
+shown back by a matching digest) and doubles after each beacon up to ``max_interval``
+once agreement is seen, so a settled team costs a few bytes now and then. A digest that
+differs from the receiver's own makes the receiver send its full state (if it has not
+just done so), and the stale-evidence rule then brings the missing information back.
+Relays every neighbour already heard are skipped (``prune_relays``), and equal
+timestamps that would deadlock two views are broken (``break_ties``, see
+`edcbba.core.consensus.tie_updates`). In async mode an agent vouches for its own
+standing bids (stamps them with the sending time when it sends).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+from edcbba.protocols.base import Observation, Protocol, Send
+from edcbba.protocols.features import (
+    AsyncEvidence,
+    AsyncFeatures,
+    NoPruning,
+    RelayPruning,
+    SentHistory,
+    SyncFeatures,
+)
+
+
+@dataclass
+class TrickleState:
+    """One agent's beacon timer.
+
+    Attributes:
+        interval: the current beacon interval, in rounds.
+        next_beacon: the round of the next beacon.
+        last_full: the round of its last full message.
+        at_odds: a neighbour is known to be at odds with it.
+    """
+
+    interval: int
+    next_beacon: int = 0
+    last_full: int = -(10**9)
+    at_odds: bool = False
+
+
+@dataclass(frozen=True)
+class DigestTrickle(Protocol):
+    """ED-CBBA + stale-evidence repair + digest beacons on a Trickle-like timer."""
+
+    name: ClassVar[str] = "ed-cbba-digest"
+    summary: ClassVar[str] = (
+        "ED-CBBA + repeat on stale evidence + (y, z)-hash beacons every min..max_interval "
+        "rounds (min while at odds with a neighbour, doubling once agreement is seen; "
+        "mismatch -> full state) + skip relays all neighbours already heard (prune_relays) "
+        "+ break equal-timestamp deadlocks (break_ties)"
+    )
+    min_interval: int = 1
+    max_interval: int = 4
+    prune_relays: bool = True
+    break_ties: bool = True
+
+    def __post_init__(self) -> None:
+        for key in ("min_interval", "max_interval"):
+            value = getattr(self, key)
+            if not isinstance(value, int) or value < 1:
+                raise ValueError(f"{key} = {value!r}: must be an integer >= 1")
+        if self.max_interval < self.min_interval:
+            raise ValueError(
+                f"max_interval = {self.max_interval}: must be >= min_interval "
+                f"({self.min_interval})"
+            )
+        for key in ("prune_relays", "break_ties"):
+            if not isinstance(getattr(self, key), bool):
+                raise ValueError(f"{key} = {getattr(self, key)!r}: must be true or false")
+
+    def new_state(self) -> TrickleState:  # noqa: D102
+        return TrickleState(interval=self.min_interval)
+
+    def decide(self, obs: Observation, state: TrickleState) -> Send:  # noqa: D102
+        r = obs.round_index
+        repair = obs.stale_neighbour or (obs.digest_mismatch and state.last_full < r - 1)
+        news = obs.changed and not (self.prune_relays and obs.covered_relay)
+        if obs.changed and not news:
+            # Nothing to add for the neighbours, but something moved: beacon soon, so
+            # that a neighbour which lost the original message shows it.
+            state.interval = self.min_interval
+            state.next_beacon = r + state.interval
+        # At odds with a neighbour: from an inconsistency heard until a digest shows
+        # agreement again. Meanwhile the beacon stays at the shortest interval (RFC 6206
+        # resets it on every inconsistency heard), so the neighbour at odds keeps
+        # hearing this agent's state and the repair goes on even if most frames are lost.
+        if obs.stale_neighbour or obs.digest_mismatch:
+            state.at_odds = True
+        elif obs.digest_match:
+            state.at_odds = False
+        if state.at_odds:
+            state.interval = self.min_interval
+            state.next_beacon = min(state.next_beacon, r + state.interval)
+        if news or repair:
+            state.last_full = r
+            # Until a neighbour's digest shows it has this state.
+            state.at_odds = True
+            # Something moved: listen closely again.
+            state.interval = self.min_interval
+            state.next_beacon = r + state.interval
+            return Send.FULL
+        if r >= state.next_beacon:
+            if not state.at_odds:
+                state.interval = min(2 * state.interval, self.max_interval)
+            state.next_beacon = r + state.interval
+            return Send.DIGEST
+        return Send.NOTHING
+
+    def next_decision(self, state: TrickleState) -> int | None:  # noqa: D102
+        return state.next_beacon
+
+    def sync_features(self, n_agents: int) -> SyncFeatures:  # noqa: D102
+        pruning = RelayPruning(n_agents) if self.prune_relays else NoPruning()
+        return SyncFeatures(SentHistory(n_agents), pruning, break_ties=self.break_ties)
+
+    def async_features(self) -> AsyncFeatures:  # noqa: D102
+        return AsyncFeatures(AsyncEvidence(), vouches=True)

@@ -1,0 +1,271 @@
+"""The extra work some protocols need from the drivers, as objects chosen once per run.
+
+Two features exist, each with a do-nothing default so that the drivers never test
+which protocol runs:
+
+- Stale evidence: remember what each agent last broadcast and, when a neighbour's
+  message arrives, tell whether that neighbour evidently missed it (the information
+  would still change its view). `SentHistory` and `stale_receivers` in sync mode,
+  `AsyncEvidence` per agent in async mode.
+- Relay pruning (sync mode): track whom each agent has heard, carry that neighbour set
+  in each full message, and flag an agent whose change only relays what every
+  neighbour already heard (`RelayPruning`, rule in `covered_relays`).
+
+Plus two switches: ``break_ties`` (consensus takes the sender's entry where equal
+timestamps would deadlock two views, sync mode) and ``vouches`` (async mode: an agent
+stamps its own standing bids with the sending time).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from edcbba.core.acbba import RESET, UPDATE, acbba_decide
+from edcbba.core.consensus import would_change
+from edcbba.core.state import TeamState
+from edcbba.messages import AsyncState, StateMessage, stack_states
+
+__all__ = [
+    "AsyncEvidence",
+    "AsyncFeatures",
+    "NoAsyncEvidence",
+    "NoEvidence",
+    "NoPruning",
+    "RelayPruning",
+    "SentHistory",
+    "SyncFeatures",
+    "covered_relays",
+]
+
+
+# Stale evidence, sync mode ------------------------------------------------------------
+
+
+class NoEvidence:
+    """No stale evidence: nothing is remembered, no neighbour is ever stale."""
+
+    def stale(self, full: Sequence[Sequence], n_agents: int, break_ties: bool) -> np.ndarray:
+        """Per agent: did a message it received show a stale neighbour? Never."""
+        return np.zeros(n_agents, dtype=bool)
+
+    def sent(self, message: StateMessage) -> None:
+        """An agent broadcast ``message``: nothing to remember."""
+
+
+@dataclass
+class SentHistory(NoEvidence):
+    """Each agent's last two full broadcasts, to test what a neighbour had received."""
+
+    n_agents: int
+    last: list[StateMessage | None] = field(init=False)
+    previous: list[StateMessage | None] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.last = [None] * self.n_agents
+        self.previous = [None] * self.n_agents
+
+    def sent(self, message: StateMessage) -> None:
+        """An agent broadcast ``message``."""
+        self.previous[message.sender] = self.last[message.sender]
+        self.last[message.sender] = message
+
+    def before(self, agent: int, round_index: int) -> StateMessage | None:
+        """The agent's last full broadcast made in a round before ``round_index``."""
+        for message in (self.last[agent], self.previous[agent]):
+            if message is not None and message.round_index < round_index:
+                return message
+        return None
+
+    def stale(self, full: Sequence[Sequence], n_agents: int, break_ties: bool) -> np.ndarray:
+        """Per agent: did a full message it received show the sender missed its last one?
+
+        The sender built its message after applying what reached it in earlier rounds;
+        if the receiver's last broadcast from before then would still change the
+        sender's view, that broadcast did not reach it.
+        """
+        stale = np.zeros(n_agents, dtype=bool)
+        batch = [d for deliveries in full for d in deliveries]
+        pairs = [(d, self.before(d.receiver, d.payload.round_index)) for d in batch]
+        pairs = [(d, mine) for d, mine in pairs if mine is not None]
+        if not pairs:
+            return stale
+        theirs = stack_states([d.payload for d, _ in pairs])
+        ours = stack_states([mine for _, mine in pairs])
+        moved = would_change(
+            np.array([d.sender for d, _ in pairs]),
+            np.array([d.receiver for d, _ in pairs]),
+            *theirs,
+            *ours,
+            break_ties,
+        )
+        stale[np.array([d.receiver for d, _ in pairs])[moved]] = True
+        return stale
+
+
+# Relay pruning, sync mode -------------------------------------------------------------
+
+
+class NoPruning:
+    """No relay pruning: full messages carry no neighbour set, nothing is covered."""
+
+    carries_neighbours = False
+
+    def heard(self, arrived: Sequence[Sequence]) -> None:
+        """Everything that arrived this round: not tracked."""
+
+    def causes(self, n_agents: int) -> list[list] | None:
+        """A list to collect, per agent, the deliveries that changed it; not wanted."""
+        return None
+
+    def covered(self, team, changed, last_bids, last_winners, causes) -> np.ndarray:
+        """Per agent: is its change a relay every neighbour already heard? Never."""
+        return np.zeros(len(team.agents), dtype=bool)
+
+    def neighbours(self, agent: int) -> np.ndarray | None:
+        """The neighbour set a full message of ``agent`` carries: none."""
+        return None
+
+
+@dataclass
+class RelayPruning(NoPruning):
+    """Self-pruning of relays, with the neighbour set carried as a bitmap.
+
+    Attributes:
+        heard_from: ``heard_from[i, k]``: agent i has received something from k, so
+            knows k as a neighbour.
+    """
+
+    n_agents: int
+    heard_from: np.ndarray = field(init=False)
+    carries_neighbours = True
+
+    def __post_init__(self) -> None:
+        self.heard_from = np.zeros((self.n_agents, self.n_agents), dtype=bool)
+
+    def heard(self, arrived: Sequence[Sequence]) -> None:  # noqa: D102
+        for i, deliveries in enumerate(arrived):
+            self.heard_from[i, [d.sender for d in deliveries]] = True
+
+    def causes(self, n_agents: int) -> list[list]:  # noqa: D102
+        return [[] for _ in range(n_agents)]
+
+    def covered(self, team, changed, last_bids, last_winners, causes) -> np.ndarray:  # noqa: D102
+        return covered_relays(team, changed, last_bids, last_winners, causes, self.heard_from)
+
+    def neighbours(self, agent: int) -> np.ndarray:  # noqa: D102
+        return self.heard_from[agent].copy()
+
+
+def covered_relays(
+    team: TeamState,
+    changed: np.ndarray,
+    last_bids: np.ndarray,
+    last_winners: np.ndarray,
+    causes: list[list],
+    heard: np.ndarray,
+) -> np.ndarray:
+    """Per agent: changed only by adopting others' broadcasts that all its neighbours heard.
+
+    Own bids (tasks the agent holds or held) always count as news. Otherwise the change
+    came from the messages in ``causes``; it is covered if every neighbour the agent
+    knows of is a neighbour (by that sender's own report) of every one of those senders.
+    """
+    covered = np.zeros(len(team.agents), dtype=bool)
+    for i in np.flatnonzero(changed):
+        senders = causes[i]
+        if not senders:
+            continue
+        mine = (team.winners[i] == i) | (last_winners[i] == i)
+        moved = (team.winners[i] != last_winners[i]) | (team.winning_bids[i] != last_bids[i])
+        if np.any(mine & moved):
+            continue
+        # Only entries taken as they were sent: a reset, or a mix of entries that no
+        # message carried, is this agent's own news.
+        carried = np.zeros(moved.shape, dtype=bool)
+        for message in senders:
+            bids_k, winners_k, _ = message.payload.arrays()
+            carried |= (winners_k == team.winners[i]) & (bids_k == team.winning_bids[i])
+        if np.any(moved & ~carried):
+            continue
+        covered[i] = all(_heard_by_others(message, heard[i]) for message in senders)
+    return covered
+
+
+def _heard_by_others(message, heard_row: np.ndarray) -> bool:
+    # Every other neighbour must have heard this sender (a neighbour that is itself one
+    # of the senders has its own news, not the others').
+    others = heard_row.copy()
+    others[message.sender] = False
+    reported = message.payload.neighbours
+    return reported is not None and not np.any(others & ~reported)
+
+
+@dataclass(frozen=True)
+class SyncFeatures:
+    """What the sync driver does for a protocol beyond consensus and bundles."""
+
+    evidence: NoEvidence
+    pruning: NoPruning
+    break_ties: bool = False
+
+    @classmethod
+    def none(cls, n_agents: int) -> SyncFeatures:
+        """Plain CBBA / ED-CBBA: no evidence, no pruning, Table 1 as written."""
+        return cls(NoEvidence(), NoPruning())
+
+
+# Async mode ---------------------------------------------------------------------------
+
+
+class NoAsyncEvidence:
+    """No stale evidence in async mode."""
+
+    def sent(self, message: AsyncState) -> None:
+        """The agent broadcast ``message``: nothing to remember."""
+
+    def stale(self, index: int, message: AsyncState, frame_s: float) -> bool:
+        """Does ``message`` show its sender missed this agent's last broadcast? Never."""
+        return False
+
+
+@dataclass
+class AsyncEvidence(NoAsyncEvidence):
+    """One agent's last two full broadcasts, tested against each message it applies."""
+
+    history: list[AsyncState] = field(default_factory=list)
+
+    def sent(self, message: AsyncState) -> None:  # noqa: D102
+        self.history.append(message)
+        del self.history[:-2]
+
+    def stale(self, index: int, message: AsyncState, frame_s: float) -> bool:
+        """Does ``message`` show its sender missed this agent's last broadcast?
+
+        The sender built its message after our last broadcast reached it (one frame
+        time, ``frame_s``); if that broadcast would still change its view, it never
+        arrived.
+        """
+        for mine in reversed(self.history):
+            if mine.sent_s + frame_s < message.sent_s:
+                actions, _ = acbba_decide(
+                    message.sender, index, message.bids, message.winners, message.times,
+                    mine.bids, mine.winners, mine.times,
+                )  # fmt: skip
+                return bool(np.any((actions == UPDATE) | (actions == RESET)))
+        return False
+
+
+@dataclass(frozen=True)
+class AsyncFeatures:
+    """What the async driver does for a protocol, per agent."""
+
+    evidence: NoAsyncEvidence
+    vouches: bool = False
+
+    @classmethod
+    def none(cls) -> AsyncFeatures:
+        """ACBBA / async ED-CBBA: no evidence, bids sent with their own times."""
+        return cls(NoAsyncEvidence())

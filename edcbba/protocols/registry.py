@@ -1,0 +1,81 @@
+"""Protocols by name, and the ``name(key=value, ...)`` form a scenario writes them in."""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import re
+from typing import Any
+
+from edcbba.protocols.base import Protocol
+from edcbba.protocols.cbba import AlwaysSend
+from edcbba.protocols.digest import DigestTrickle
+from edcbba.protocols.ed_cbba import SendOnChange
+from edcbba.protocols.heartbeat import Heartbeat
+from edcbba.protocols.stale import SendOnChangeOrStale
+
+__all__ = ["PROTOCOLS", "make_protocol", "parse_protocol", "protocol_parameters"]
+
+#: Every protocol, by the name a scenario gives it.
+PROTOCOLS: dict[str, type[Protocol]] = {
+    cls.name: cls
+    for cls in (AlwaysSend, SendOnChange, SendOnChangeOrStale, Heartbeat, DigestTrickle)
+}
+
+
+def protocol_parameters(name: str) -> dict[str, Any]:
+    """The tunable parameters of a protocol and their defaults."""
+    return {f.name: f.default for f in dataclasses.fields(PROTOCOLS[name])}
+
+
+_CALL = re.compile(r"^\s*([\w.-]+)\s*(?:\((.*)\))?\s*$")
+
+
+def parse_protocol(text: str) -> tuple[str, dict[str, Any]]:
+    """Split ``"name(key=value, ...)"`` into the name and its parameters.
+
+    A protocol with parameters can then be one value of a sweep, e.g.
+    ``ed-cbba-heartbeat(period_rounds=10)``.
+
+    Raises:
+        ValueError: if the text is not of that form.
+    """
+    match = _CALL.match(text)
+    if not match:
+        raise ValueError(f"protocol {text!r}: expected NAME or NAME(key=value, ...)")
+    name, args = match.group(1), match.group(2)
+    params: dict[str, Any] = {}
+    if args and args.strip():
+        try:
+            call = ast.parse(f"f({args})", mode="eval").body
+            assert isinstance(call, ast.Call) and not call.args
+            params = {kw.arg: ast.literal_eval(kw.value) for kw in call.keywords}
+        except (SyntaxError, ValueError, AssertionError):
+            raise ValueError(
+                f"protocol {text!r}: parameters must be key=value with literal values"
+            ) from None
+    return name, params
+
+
+def make_protocol(text: str, params: dict[str, Any] | None = None) -> Protocol:
+    """The protocol ``text`` names, with its parameters (one object for the whole team).
+
+    Args:
+        text: a protocol name, optionally with parameters: ``name(key=value, ...)``.
+        params: more parameters (those in ``text`` win).
+
+    Raises:
+        ValueError: unknown protocol, unknown parameter or bad value, naming it.
+    """
+    name, inline = parse_protocol(text)
+    params = {**(params or {}), **inline}
+    if name not in PROTOCOLS:
+        raise ValueError(f"protocol {name!r} is unknown; allowed: {', '.join(sorted(PROTOCOLS))}")
+    allowed = protocol_parameters(name)
+    unknown = sorted(set(params) - set(allowed))
+    if unknown:
+        raise ValueError(
+            f"protocol {name!r} has no parameter {unknown[0]!r}; allowed: "
+            f"{', '.join(allowed) or 'none'}"
+        )
+    return PROTOCOLS[name](**params)

@@ -1,0 +1,151 @@
+"""The results tables: every column, its type and its meaning, defined once.
+
+The run measures (`edcbba.measure`), the results store (`edcbba.store`), the README's
+results table and the tests all read these definitions. A column's description is its
+glossary entry: where a count stops (agreement or termination) and what it counts.
+
+Column order in ``runs``: identifiers and parameters (`RUN_PARAMETERS`), then one column
+per swept dotted key (named as in the scenario), then the measures (`RUN_MEASURES`),
+then `ERROR_COLUMNS`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = [
+    "ERROR_COLUMNS",
+    "RUN_DTYPES",
+    "RUN_MEASURES",
+    "RUN_PARAMETERS",
+    "TABLES",
+    "TABLE_COLUMNS",
+    "Column",
+    "table_columns",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class Column:
+    """One column of a results table.
+
+    Attributes:
+        name: The column name.
+        dtype: Its pandas dtype (nullable types, so empty measures of a failed run
+            keep the column's type).
+        meaning: What the value is, with its unit and where counting stops.
+    """
+
+    name: str
+    dtype: str
+    meaning: str
+
+
+def _columns(*specs: tuple[str, str, str]) -> tuple[Column, ...]:
+    return tuple(Column(*spec) for spec in specs)
+
+
+#: Identifiers and run parameters: the leading columns of a run's row.
+RUN_PARAMETERS = _columns(
+    ("run_id", "string", "stable hash of every parameter of the run and its replicate"),
+    ("scenario", "string", "the scenario's name"),
+    ("replicate", "Int64", "replicate index; selects the random streams"),
+    ("seed", "Int64", "the scenario's seed"),
+    ("protocol", "string", "algorithm.protocol as written, parameters included"),
+    ("mode", "string", "sync (lock-step rounds) or async (no rounds)"),
+    ("n_agents", "Int64", "N_a"),
+    ("n_tasks", "Int64", "N_t"),
+    ("bundle_size", "Int64", "K"),
+    ("range_m", "Float64", "communication range of the channel, m"),
+    ("bitrate_bps", "Float64", "PHY bit rate, bit/s"),
+    ("loss_model", "string", "none, bernoulli or gilbert_elliott"),
+    ("loss_p", "Float64", "the Bernoulli loss parameter p as configured"),
+    ("loss_mean", "Float64", "long-run fraction of link-packets the loss model drops"),
+    ("reception", "string", "ideal, unit_disk or sinr"),
+    ("mac", "string", "none, jitter, csma or csma_802154"),
+)
+
+#: What a run measured, after the swept columns.
+RUN_MEASURES = _columns(
+    ("converged", "boolean", "the oracle held at some point (every agent agrees, no conflict)"),
+    ("convergence_round", "Int64", "first round whose start state satisfies the oracle"),
+    ("convergence_time_s", "Float64", "simulated time of agreement, s"),
+    ("rounds", "Int64", "the round at whose start the run ended (async: time in round_s)"),
+    ("broadcasts", "Int64", "full messages sent up to agreement (to termination if none)"),
+    ("broadcasts_total", "Int64", "full messages sent up to termination"),
+    ("digests", "Int64", "digest beacons sent up to agreement (to termination if none)"),
+    ("digests_total", "Int64", "digest beacons sent up to termination"),
+    ("messages_full", "Int64", "full messages sent up to termination (= broadcasts_total)"),
+    ("messages_digest", "Int64", "digest beacons sent up to termination (= digests_total)"),
+    ("message_bytes", "Int64", "size of one full message, bytes"),
+    ("digest_bytes", "Int64", "size of one digest beacon, bytes"),
+    ("bytes_sent", "Int64", "message bytes sent up to agreement (to termination if none)"),
+    ("bytes_sent_total", "Int64", "message bytes sent up to termination"),
+    ("transmissions", "Int64", "messages that went on the air (first frame started)"),
+    ("frames", "Int64", "frames on the air, fragments and digests included"),
+    ("receptions", "Int64", "deliveries into receivers' inboxes"),
+    ("drops_range", "Int64", "receivers out of range (or below threshold by mean power)"),
+    ("drops_loss", "Int64", "receivers the loss model dropped"),
+    ("drops_collision", "Int64", "receivers lost to overlapping signals"),
+    ("drops_half_duplex", "Int64", "receivers that were transmitting"),
+    ("drops_sensitivity", "Int64", "receivers whose faded power was below sensitivity"),
+    ("drops_sinr", "Int64", "receivers whose SINR fell below the threshold"),
+    ("drops_mac_give_up", "Int64", "messages dropped by 802.15.4 CSMA-CA after busy CCAs"),
+    ("drops_superseded", "Int64", "messages replaced in the send queue before they started"),
+    ("airtime_s", "Float64", "sum of frame airtimes, s"),
+    ("busy_fraction", "Float64", "fraction of time at least one frame was on the air"),
+    ("total_score", "Float64", "sum over agents of their final paths' scores"),
+    ("total_distance_m", "Float64", "sum over agents of their final paths' lengths, m"),
+    ("assigned_tasks", "Int64", "distinct tasks in some agent's final path"),
+    ("n_min", "Int64", "min(N_t, K N_a)"),
+    ("conflicts", "Int64", "tasks held in the final bundles of two or more agents"),
+    ("disagreements", "Int64", "tasks on which not every agent names the same winner"),
+    ("unassigned_claims", "Int64", "winner entries that name no agent, over all agents"),
+    ("diameter", "Int64", "hop diameter of the communication graph (empty if disconnected)"),
+    ("round_bound", "Int64", "N_min * D, the paper's convergence bound in rounds"),
+    ("wall_time_s", "Float64", "wall-clock time of the run on its worker, s"),
+)
+
+#: A failed run's error and traceback; last in every runs table.
+ERROR_COLUMNS = _columns(
+    ("error", "string", "the exception a failed run raised (empty if it completed)"),
+    ("error_details", "string", "its traceback"),
+)
+
+#: The other tables, column by column, in order.
+TABLE_COLUMNS: dict[str, tuple[Column, ...]] = {
+    "assignments": _columns(
+        ("run_id", "string", "the run"),
+        ("agent", "Int64", "agent id"),
+        ("order", "Int64", "position in the agent's final path"),
+        ("task", "Int64", "task id"),
+        ("bid", "Float64", "the agent's winning bid on the task"),
+    ),
+    "worlds": _columns(
+        ("run_id", "string", "the run"),
+        ("kind", "string", "agent or task"),
+        ("id", "Int64", "agent or task id"),
+        ("x", "Float64", "position, m"),
+        ("y", "Float64", "position, m"),
+    ),
+    "rounds": _columns(
+        ("run_id", "string", "the run"),
+        ("round", "Int64", "round index (async: slices of round_s)"),
+        ("broadcasts", "Int64", "full messages sent in the round"),
+        ("digests", "Int64", "digest beacons sent in the round"),
+        ("changed_agents", "Int64", "agents whose bids or winners changed (sync only)"),
+    ),
+}
+
+#: Every table of a results folder.
+TABLES = ("runs", *TABLE_COLUMNS)
+
+#: Column types of runs.parquet, for every known column.
+RUN_DTYPES: dict[str, str] = {
+    c.name: c.dtype for c in (*RUN_PARAMETERS, *RUN_MEASURES, *ERROR_COLUMNS)
+}
+
+
+def table_columns(name: str) -> list[str]:
+    """The column names of one of the fixed-column tables, in order."""
+    return [c.name for c in TABLE_COLUMNS[name]]
