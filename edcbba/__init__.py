@@ -1,7 +1,8 @@
 """CBBA and ED-CBBA agents on a simulated radio network: scenarios, runs, results.
 
-The pure algorithm is in :mod:`edcbba.core`; this package adds the SimPy glue, the
-scenario schema, experiment running, the results store and the command line. Its
+The pure algorithm is in :mod:`edcbba.core`; this package adds the protocols, the SimPy
+drivers, the scenario schema, one run (spec -> simulate -> measure), batches and the
+results store; `docs/DESIGN.md` maps every module. Its
 exports load on first use, so that importing :mod:`edcbba.core` alone stays pure.
 """
 
@@ -11,9 +12,12 @@ import importlib
 from typing import Any
 
 _EXPORTS = {
-    "RunResult": "edcbba.run",
-    "RunSpec": "edcbba.run",
+    "Outcome": "edcbba.outcome",
+    "RunResult": "edcbba.measure",
+    "RunSpec": "edcbba.spec",
+    "measure": "edcbba.measure",
     "run_one": "edcbba.run",
+    "simulate": "edcbba.simulate",
     "Scenario": "edcbba.scenario",
     "ScenarioError": "edcbba.scenario",
     "load_scenario": "edcbba.scenario",

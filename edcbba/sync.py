@@ -175,13 +175,43 @@ def _digest_checks(team: TeamState, digests: list[list[DigestMessage]]):
     return mismatch, matched
 
 
-def _send_phase(ctx, features, states, round_index, observations, last_state) -> tuple:
+@dataclass(frozen=True)
+class _Observed:
+    """What every agent observes this round, one array entry per agent."""
+
+    round_index: int
+    changed: np.ndarray
+    stale: np.ndarray
+    mismatch: np.ndarray
+    covered: np.ndarray
+    matched: np.ndarray
+
+    def of(self, i: int) -> Observation:
+        """Agent ``i``'s observation."""
+        return Observation(
+            self.round_index,
+            bool(self.changed[i]),
+            bool(self.stale[i]),
+            bool(self.mismatch[i]),
+            bool(self.covered[i]),
+            digest_match=bool(self.matched[i]),
+        )
+
+
+def _send_phase(
+    ctx: RunContext,
+    features: SyncFeatures,
+    states: list,
+    seen: _Observed,
+    last_state: tuple[np.ndarray, np.ndarray],
+) -> tuple[int, int, int]:
     """Each agent asks its protocol what to send and sends it; returns the counts."""
     team, sizes, protocol = ctx.team, ctx.sizes, ctx.protocol
+    round_index = seen.round_index
     full_sent = digests_sent = bytes_sent = 0
     snapshot = None
     for i, radio in enumerate(ctx.radios):
-        action = protocol.decide(observations(i), states[i])
+        action = protocol.decide(seen.of(i), states[i])
         if action == Send.FULL:
             if snapshot is None:
                 snapshot = (*last_state, team.timestamps.copy())
@@ -220,20 +250,9 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
         mismatch, matched = _digest_checks(team, heard.digests)
         if monitor.close_round(int(np.count_nonzero(changed))):
             return
-
-        def observation(i: int, r: int = round_index) -> Observation:
-            return Observation(
-                r,
-                bool(changed[i]),
-                bool(heard.stale[i]),
-                bool(mismatch[i]),
-                bool(covered[i]),
-                digest_match=bool(matched[i]),
-            )
-
-        monitor.count_sent(
-            *_send_phase(ctx, features, states, round_index, observation, (last_bids, last_winners))
-        )
+        seen = _Observed(round_index, changed, heard.stale, mismatch, covered, matched)
+        sent = _send_phase(ctx, features, states, seen, (last_bids, last_winners))
+        monitor.count_sent(*sent)
         yield ctx.env.timeout(ctx.round_s)
         round_index += 1
 

@@ -30,21 +30,23 @@ project, so "y=" never arises; t compares t_kj with t_ij):
 | none | m | t> -> U&R; else L&NR |
 | none | none | L&NR |
 
-Choices where the two public implementations the reference was rebuilt from disagree,
-or where the reference was found wanting: row (m, m) with an older incoming time
-rebroadcasts (L&R), since the sender evidently missed newer information; rows (k, m)
-and (m, n) use the winner-first reading above. Rows (m, i) and (m, none) compare times
-too: without that, a bid that m made and later released kept circulating with its old
-time and overrode newer entries forever (seen as endless message storms on 12-agent
-teams); a relayed claim older than the receiver's entry is now left, and rebroadcast.
-Row (none, i) re-stamps the receiver's own bid before rebroadcasting it (the reference:
-L&R). Left with its old time, the holder's claim loses at every third agent to a reset
-made a moment after the bid, while the holder keeps the task and rebroadcasts on every
-"none" it hears: an endless storm with the task held by one agent and believed free by
-the rest (seen on 20-agent teams even without loss). Re-stamped, the claim is the newer
-entry and spreads, as row (k, i) does for a lower incoming bid.
+Where this table departs from Johnson et al.'s, and why:
 
-Protocols that vouch for their bids (``Protocol.vouches``: the loss-robust
+- Row (m, m) with an older incoming time leaves the entry and rebroadcasts: the sender
+  evidently missed newer information.
+- Rows (k, m) and (m, n) compare the bids first, then the times, as written above.
+- Rows (m, i) and (m, none) compare times too. A bid that m made and later released
+  still circulates with its old time; compared on bids alone it would override newer
+  entries at every agent it reaches, and the team would never settle. A relayed claim
+  older than the receiver's entry is left, and the receiver rebroadcasts its own.
+- Row (none, i) re-stamps the receiver's own bid before rebroadcasting it (ACBBA: leave
+  and rebroadcast). With its old time the holder's claim would lose, at every third
+  agent, to a reset made a moment after the bid, while the holder keeps the task and
+  answers every "none" it hears: the task would stay held by one agent and believed
+  free by the rest. Re-stamped, the claim is the newer entry and spreads, as row (k, i)
+  does for a lower incoming bid.
+
+Protocols that vouch for their bids (``AsyncFeatures.vouches``: the loss-robust
 ``ed-cbba-digest``) depart once more, in what is sent rather than in the table: an agent
 stamps its own standing bids with the sending time (``edcbba.asyncmode._vouched``).
 Otherwise an old, higher bid that is still held loses, at its rival holder, to the time

@@ -6,8 +6,13 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from edcbba.protocols.base import Observation, Protocol, Send
-from edcbba.protocols.features import AsyncEvidence, AsyncFeatures, SentHistory, SyncFeatures
-from edcbba.protocols.features import NoPruning
+from edcbba.protocols.features import (
+    AsyncEvidence,
+    AsyncFeatures,
+    NoPruning,
+    SentHistory,
+    SyncFeatures,
+)
 
 
 @dataclass(frozen=True)
