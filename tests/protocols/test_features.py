@@ -1,4 +1,6 @@
-"""Self-pruned relays: when may an agent that changed stay silent?
+"""The drivers' extra work for some protocols: self-pruned relays and stale evidence.
+
+Self-pruned relays: when may an agent that changed stay silent?
 
 An agent changed only by taking entries exactly as some neighbours sent them may skip its
 broadcast if every other neighbour heard each of those senders (by the senders' own
@@ -12,7 +14,7 @@ import numpy as np
 
 from edcbba.core.state import NO_WINNER, TeamState
 from edcbba.messages import StateMessage
-from edcbba.protocols.features import covered_relays
+from edcbba.protocols.features import NoEvidence, NoPruning, SentHistory, covered_relays
 from netsim import Delivery
 
 N = 4  # relay 0; senders 1 and 2; agent 3 a neighbour of all
@@ -71,3 +73,33 @@ def test_own_bids_are_always_news():
     last_winners[0, 1] = 0  # the relay held task 1 before: losing it is its own news
     last_bids[0, 1] = 3.0
     assert not covered_relays(team, changed, last_bids, last_winners, causes, heard)[0]
+
+
+def _sent(sender: int, round_index: int, bids, winners) -> StateMessage:
+    snapshot = (np.zeros((N, 2)), np.full((N, 2), NO_WINNER), np.zeros((N, N)))
+    snapshot[0][sender], snapshot[1][sender] = bids, winners
+    return StateMessage(snapshot, sender, round_index)
+
+
+def test_stale_evidence_flags_a_receiver_whatever_the_order_of_its_messages():
+    # Agent 0 announced task 0 in round 0. In round 2, neighbour 1 shows it never got
+    # that (it still has task 0 free), neighbour 2 shows it did.
+    history = SentHistory(N)
+    history.sent(_sent(0, 0, [9.0, 0.0], [0, NO_WINNER]))
+    missed = Delivery(1, 0, _sent(1, 2, [0.0, 3.0], [NO_WINNER, 1]), 100, 2.0, 2.1)
+    heard = Delivery(2, 0, _sent(2, 2, [9.0, 0.0], [0, NO_WINNER]), 100, 2.0, 2.1)
+    for order in ([missed, heard], [heard, missed]):
+        stale = history.stale([order, [], [], []], N, break_ties=False)
+        assert stale.tolist() == [True, False, False, False]
+    assert not history.stale([[heard], [], [], []], N, break_ties=False).any()
+    # A message built before agent 0's broadcast says nothing about it.
+    early = Delivery(1, 0, _sent(1, 0, [0.0, 3.0], [NO_WINNER, 1]), 100, 0.0, 0.1)
+    assert not history.stale([[early], [], [], []], N, break_ties=False).any()
+
+
+def test_the_do_nothing_features_do_nothing():
+    team, changed, last_bids, last_winners, causes, heard = _setup({1: [0, 3], 2: [0, 3]})
+    assert not NoEvidence().stale([[c] for c in causes[0]] + [[], []], N, False).any()
+    pruning = NoPruning()
+    assert pruning.causes(N) is None and pruning.neighbours(0) is None
+    assert not pruning.covered(team, changed, last_bids, last_winners, causes).any()
