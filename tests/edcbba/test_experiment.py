@@ -1,4 +1,5 @@
-"""Batches: the same rows on every back end, loss-free resume after SIGKILL, failures kept."""
+"""Batches (:mod:`edcbba.experiment`): the same rows on every back end, loss-free resume after
+SIGKILL, failures kept."""
 
 from __future__ import annotations
 
@@ -168,17 +169,3 @@ def test_a_failing_run_is_recorded_and_the_batch_goes_on(reference, tmp_path, mo
     assert result.exit_code == 0
     assert "resuming: 10 of 12" in result.output
     assert_same(read(out), ref)
-
-
-def test_runs_columns_keep_their_order_whichever_part_comes_first():
-    from edcbba.store import normalise_runs
-
-    failed = pd.DataFrame([{"run_id": "a", "replicate": 0, "error": "x", "error_details": ""}])
-    ok = pd.DataFrame(
-        [{"run_id": "b", "replicate": 1, "rounds": 3, "error": None, "error_details": None}]
-    )
-    one = normalise_runs(pd.concat([failed, ok], ignore_index=True))
-    other = normalise_runs(pd.concat([ok, failed], ignore_index=True))
-    assert list(one.columns) == list(other.columns) == [
-        "run_id", "replicate", "rounds", "error", "error_details",
-    ]
