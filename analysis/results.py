@@ -121,6 +121,57 @@ def open_report(folder: str | Path, out: str | Path | None) -> tuple[Results, Pa
     return results, out_dir, figures
 
 
+#: The measures of :func:`summary_frame`: output column -> (runs column, aggregation).
+SUMMARY_MEASURES = {
+    "converged": ("converged", "sum"),
+    "rounds": ("rounds", "mean"),
+    "broadcasts": ("broadcasts", "mean"),
+    "broadcasts_total": ("broadcasts_total", "mean"),
+    "total_score": ("total_score", "mean"),
+}
+
+
+def summary_frame(runs: pd.DataFrame, swept: list[str]) -> pd.DataFrame:
+    """Per protocol and swept value: run count, runs converged and mean measures.
+
+    Groups appear in the order of their first run; a missing swept value is a group
+    of its own.
+
+    Args:
+        runs: one row per run (the ``runs`` table, failed runs left out).
+        swept: the swept dotted keys; ``algorithm.protocol`` is covered by ``protocol``.
+
+    Returns:
+        One row per group: the group keys (``protocol``, then the other swept keys), then
+        ``runs``, ``converged`` (how many converged), and the means of ``rounds``,
+        ``broadcasts`` (to convergence), ``broadcasts_total`` (to termination) and
+        ``total_score``.
+    """
+    keys = summary_keys(swept)
+    groups, rows = [], []
+    for group, frame in runs.groupby(keys, sort=False, dropna=False):
+        groups.append(group if isinstance(group, tuple) else (group,))
+        row = {"runs": len(frame)}
+        for column, (source, how) in SUMMARY_MEASURES.items():
+            value = frame[source].sum() if how == "sum" else frame[source].mean()
+            row[column] = int(value) if how == "sum" else float(value)
+        rows.append(row)
+    # Key columns keep the runs table's dtypes: a swept count stays an integer.
+    out = pd.DataFrame(
+        {
+            key: pd.Series([values[n] for values in groups], dtype=runs[key].dtype)
+            for n, key in enumerate(keys)
+        }
+    )
+    measures = pd.DataFrame(rows, columns=["runs", *SUMMARY_MEASURES])
+    return pd.concat([out, measures], axis=1)
+
+
+def summary_keys(swept: list[str]) -> list[str]:
+    """The group keys of :func:`summary_frame`: the protocol, then the other swept keys."""
+    return ["protocol"] + [k for k in swept if k != "algorithm.protocol"]
+
+
 def markdown_table(frame: pd.DataFrame, floatfmt: str = ".1f") -> str:
     """A table as GitHub markdown; floats formatted with ``floatfmt``."""
     header = "| " + " | ".join(str(c) for c in frame.columns) + " |"

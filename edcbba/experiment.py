@@ -17,9 +17,9 @@ import traceback
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from typing import Protocol
+from typing import Any, Protocol
 
-from edcbba.run import RunResult, RunSpec, failed_result, run_one
+from edcbba.run import RunResult, RunSpec, failed_result, run_one, simulate
 from edcbba.scenario import Scenario
 
 
@@ -30,6 +30,42 @@ def expand(scenario: Scenario) -> list[RunSpec]:
         for replicate in range(scenario.replicates):
             specs.append(RunSpec(resolved, replicate, tuple(swept.items()), index=len(specs)))
     return specs
+
+
+def same_world_runs(scenario: Scenario, point: int, replicate: int) -> dict[str, Any]:
+    """Every swept protocol simulated on one world: one sweep point, one replicate.
+
+    The world (agents, tasks, channel draws) depends on the replicate only, so each
+    protocol meets the same instance. Where the scenario does not sweep the protocol,
+    the one protocol it names is run.
+
+    Args:
+        scenario: the scenario as loaded (with its sweep).
+        point: index of the sweep point in :meth:`Scenario.run_settings` order.
+        replicate: replicate index.
+
+    Returns:
+        Protocol name -> what :func:`edcbba.run.simulate` returns for it, in the order
+        the sweep lists the protocols.
+
+    Raises:
+        IndexError: if ``point`` or ``replicate`` is out of range.
+        ScenarioError: a swept key that does not exist or a value it cannot take.
+    """
+    points = scenario.run_settings()
+    if not 0 <= point < len(points):
+        raise IndexError(f"sweep point {point}: allowed 0..{len(points) - 1}")
+    if not 0 <= replicate < scenario.replicates:
+        raise IndexError(f"replicate {replicate}: allowed 0..{scenario.replicates - 1}")
+    _, resolved = points[point]
+    protocols = scenario.sweep.get("algorithm.protocol", [resolved.algorithm.protocol])
+    outcomes = {}
+    for protocol in protocols:
+        variant = resolved.model_copy(
+            update={"algorithm": resolved.algorithm.model_copy(update={"protocol": protocol})}
+        )
+        outcomes[protocol] = simulate(RunSpec(variant, replicate))
+    return outcomes
 
 
 def run_chunk(specs: Sequence[RunSpec]) -> list[RunResult]:

@@ -1,5 +1,5 @@
 """Batches (:mod:`edcbba.experiment`): the same rows on every back end, loss-free resume after
-SIGKILL, failures kept."""
+SIGKILL, failures kept; and every swept protocol on one world for ``edcbba show``."""
 
 from __future__ import annotations
 
@@ -10,11 +10,14 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
 from edcbba import experiment
+from edcbba.run import RunSpec, run_one
+from edcbba.scenario import parse_scenario
 from edcbba.cli import app
 
 BATCH = """
@@ -169,3 +172,54 @@ def test_a_failing_run_is_recorded_and_the_batch_goes_on(reference, tmp_path, mo
     assert result.exit_code == 0
     assert "resuming: 10 of 12" in result.output
     assert_same(read(out), ref)
+
+
+SHOWN = """
+name: shown
+seed: 11
+replicates: 3
+world:
+  agents: {count: 6, placement: chained}
+  tasks: {count: 9}
+algorithm: {protocol: cbba, bundle_size: 2}
+channel: {range_m: 10}
+sweep:
+  algorithm.bundle_size: [1, 3]
+  algorithm.protocol: [ed-cbba, cbba]
+"""
+
+
+def test_same_world_runs_give_every_protocol_the_same_world():
+    sc = parse_scenario(SHOWN)
+    points = sc.run_settings()
+    point = next(n for n, (swept, _) in enumerate(points) if swept["algorithm.bundle_size"] == 3)
+    outcomes = experiment.same_world_runs(sc, point, replicate=2)
+    assert list(outcomes) == ["ed-cbba", "cbba"]
+    worlds = [outcome[0] for outcome in outcomes.values()]
+    links = [sorted(outcome[3].graph().edges()) for outcome in outcomes.values()]
+    for world in worlds[1:]:
+        np.testing.assert_array_equal(world.agent_positions_m, worlds[0].agent_positions_m)
+        np.testing.assert_array_equal(world.task_positions_m, worlds[0].task_positions_m)
+    assert links[0] == links[1]
+    # Each protocol's run is the one the batch would make of that world.
+    for protocol, (world, states, monitor, _, _) in outcomes.items():
+        assert all(len(s.bundle) <= 3 for s in states)
+        resolved = next(
+            r for swept, r in points
+            if swept == {"algorithm.bundle_size": 3, "algorithm.protocol": protocol}
+        )  # fmt: skip
+        row = run_one(RunSpec(resolved, 2)).run
+        assert row["convergence_round"] == monitor.convergence_round
+        assert row["n_agents"] == world.n_agents
+
+
+def test_same_world_runs_without_a_protocol_sweep_run_the_named_protocol():
+    sc = parse_scenario(SHOWN.replace("  algorithm.protocol: [ed-cbba, cbba]\n", ""))
+    assert list(experiment.same_world_runs(sc, 0, 0)) == ["cbba"]
+
+
+@pytest.mark.parametrize(("point", "replicate"), [(2, 0), (-1, 0), (0, 3), (0, -1)])
+def test_same_world_runs_reject_an_index_out_of_range(point, replicate):
+    sc = parse_scenario(SHOWN.replace("  algorithm.protocol: [ed-cbba, cbba]\n", ""))
+    with pytest.raises(IndexError):
+        experiment.same_world_runs(sc, point, replicate)
