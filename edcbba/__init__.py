@@ -1,8 +1,9 @@
 """CBBA and ED-CBBA agents on a simulated radio network: scenarios, runs, results.
 
 The pure algorithm is in :mod:`edcbba.core`; this package adds the SimPy glue, the
-scenario schema, experiment running, the results store and the command line. Its
-exports load on first use, so that importing :mod:`edcbba.core` alone stays pure.
+scenario schema, experiment running and the results store (the command line is
+:mod:`edcbba_cli`). Its exports load on first use, so that importing
+:mod:`edcbba.core` alone stays pure.
 """
 
 from __future__ import annotations

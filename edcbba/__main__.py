@@ -1,5 +1,5 @@
-"""``python -m edcbba``: the command line."""
+"""``python -m edcbba``: the command line (the one module of edcbba that imports it)."""
 
-from edcbba.cli import main
+from edcbba_cli.app import main
 
 main()

@@ -18,7 +18,7 @@ from typer.testing import CliRunner
 from edcbba import experiment
 from edcbba.run import RunSpec, run_one
 from edcbba.scenario import parse_scenario
-from edcbba.cli import app
+from edcbba_cli.app import app
 
 BATCH = """
 name: batch

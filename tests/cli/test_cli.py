@@ -1,4 +1,5 @@
-"""The command line: results files, identical results across workers, clean errors."""
+"""The command line (:mod:`edcbba_cli`): results files, identical results across workers, clean
+errors, and no plotting library needed to run a batch."""
 
 from __future__ import annotations
 
@@ -9,6 +10,10 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+import typer
+from typer.testing import CliRunner
+
+from edcbba_cli.app import app
 
 SMALL = """
 name: small
@@ -131,3 +136,55 @@ def test_negative_workers_exit_2(tmp_path):
     path.write_text(SMALL)
     proc = edcbba("run", str(path), "--workers", "-1", "--out", str(tmp_path / "o"))
     assert proc.returncode == 2 and "--workers" in proc.stderr
+
+
+def test_python_m_edcbba_cli_is_the_same_command(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text(SMALL)
+    proc = subprocess.run(
+        [sys.executable, "-m", "edcbba_cli", "validate", str(path)], capture_output=True, text=True
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == edcbba("validate", str(path)).stdout
+
+
+def test_app_lists_its_commands_in_order():
+    assert list(typer.main.get_command(app).commands) == [
+        "validate", "run", "protocols", "report", "show",
+    ]
+    result = CliRunner().invoke(app, ["--help"])
+    assert result.exit_code == 0 and "Simulate CBBA and ED-CBBA" in result.output
+
+
+# Runs the app with matplotlib and scipy made unimportable, as without the plot extra.
+WITHOUT_PLOT = """
+import sys
+from importlib.abc import MetaPathFinder
+
+class NoPlot(MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in ("matplotlib", "scipy"):
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+        return None
+
+sys.meta_path.insert(0, NoPlot())
+from edcbba_cli.app import app
+app(sys.argv[1:])
+"""
+
+
+def test_run_needs_no_plotting_library_and_report_says_it_does(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text(SMALL.replace("replicates: 3", "replicates: 1"))
+    out = tmp_path / "out"
+    argv = [sys.executable, "-c", WITHOUT_PLOT]
+    proc = subprocess.run(
+        [*argv, "run", str(path), "--out", str(out), "--workers", "1", "--quiet"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "summary" in proc.stdout and (out / "runs.parquet").exists()
+    proc = subprocess.run([*argv, "report", str(out)], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "plotting extra (matplotlib missing)" in proc.stderr
+    assert "Traceback" not in proc.stderr

@@ -1,0 +1,33 @@
+"""``edcbba validate`` and ``edcbba protocols``: what a scenario holds, what it can name."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from edcbba.experiment import expand
+from edcbba.scenario import ScenarioError, load_scenario
+from edcbba_cli.output import console, fail
+
+
+def validate(scenario: Path = typer.Argument(..., help="scenario YAML file")) -> None:
+    """Check a scenario file without running it."""
+    try:
+        sc, _ = load_scenario(scenario)
+        n_runs = len(expand(sc))
+    except ScenarioError as exc:
+        fail(str(exc))
+    console.print(f"{scenario}: valid, {n_runs} runs ({sc.replicates} replicates)")
+
+
+def protocols() -> None:
+    """List every protocol, one a line: its name, its parameters, what it does."""
+    from edcbba.core.policy import PROTOCOLS, protocol_parameters
+
+    for name, cls in PROTOCOLS.items():
+        params = protocol_parameters(name)
+        shown = ", ".join(f"{k}={v!r}" for k, v in params.items()) or "-"
+        console.print(
+            f"{name}  [{shown}]  {cls.summary}", markup=False, highlight=False, soft_wrap=True
+        )

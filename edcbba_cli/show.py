@@ -1,0 +1,61 @@
+"""``edcbba show``: a picture of one run, every swept protocol on the same world."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from edcbba.experiment import same_world_runs
+from edcbba.scenario import ScenarioError, load_scenario
+from edcbba_cli.output import console, fail
+
+
+def show(
+    scenario: Path = typer.Argument(..., help="scenario YAML file"),
+    replicate: int = typer.Option(0, "--replicate", help="which replicate to draw"),
+    point: int = typer.Option(0, "--point", help="which sweep point (0 = the first)"),
+    out: Path | None = typer.Option(None, "--out", help="PNG file [default: SCENARIO-rR.png]"),
+) -> None:
+    """Draw one run: agents, tasks, links, each agent's path, and broadcasts per round.
+
+    Where the scenario sweeps the protocol, every protocol is run on the same world and
+    its broadcasts drawn; the allocation shown is the first protocol's.
+    """
+    try:
+        from analysis.allocation import draw_allocation
+    except ImportError as exc:
+        fail(f"show needs the plotting extra ({exc.name} is missing): pip install 'edcbba[plot]'")
+
+    try:
+        sc, _ = load_scenario(scenario)
+        points = sc.run_settings()
+    except ScenarioError as exc:
+        fail(str(exc))
+    if not 0 <= replicate < sc.replicates:
+        fail(f"--replicate = {replicate}: allowed 0..{sc.replicates - 1}")
+    if not 0 <= point < len(points):
+        fail(f"--point = {point}: allowed 0..{len(points) - 1}")
+    swept, resolved = points[point]
+    outcomes = same_world_runs(sc, point, replicate)
+    # The last logged round is the one at whose start the run ended: nobody sent.
+    curves = {
+        protocol: [entry.broadcasts for entry in monitor.log[:-1]]
+        for protocol, (_, _, monitor, _, _) in outcomes.items()
+    }
+    protocol, (world, states, monitor, medium, _) = next(iter(outcomes.items()))
+    target = out or scenario.with_name(f"{scenario.stem}-r{replicate}.png")
+    others = ", ".join(f"{k}={v}" for k, v in swept.items() if k != "algorithm.protocol")
+    draw_allocation(
+        world.agent_positions_m,
+        world.task_positions_m,
+        list(medium.graph().edges()),
+        [s.path for s in states],
+        curves,
+        f"{sc.name}, replicate {replicate}{', ' + others if others else ''}: "
+        f"{world.n_agents} agents, {world.n_tasks} tasks, K = {resolved.algorithm.bundle_size}; "
+        f"paths by {protocol.upper()}, agreement at round {monitor.convergence_round}",
+        target,
+        resolved.world.area_m,
+    )
+    console.print(f"wrote {target}")
