@@ -1,3 +1,3 @@
-"""Studies and reports that read results (or run small validation batches) and print figures."""
+"""Reports and figures from results folders; reads results files only, never simulates."""
 
 __all__: list[str] = []

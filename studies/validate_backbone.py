@@ -6,7 +6,7 @@
    broadcast reduction counted to convergence and to termination (quiet rule, N_a rounds).
 2. Bernoulli loss p = 0.3: convergence rate and rounds of CBBA and of plain ED-CBBA.
 
-Usage: python -m analysis.validate_backbone [--instances-per-k 60] [--workers 2]
+Usage: python -m studies.validate_backbone [--instances-per-k 60] [--workers 2]
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ fixed-size frames; the offered load G is the total frame time per unit time. Pri
 table and writes ``docs/channel/delivery_vs_load.png``. Pure ALOHA's S = G e^{-2G} is
 drawn for reference (its delivery ratio S / G = e^{-2G}).
 
-Usage: python -m analysis.channel_load [--nodes 20] [--seconds 2]
+Usage: python -m studies.channel_load [--nodes 20] [--seconds 2]
 """
 
 from __future__ import annotations
