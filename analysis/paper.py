@@ -194,20 +194,54 @@ def write_report(folder: str | Path, out: str | Path | None = None) -> Path:
         raise ValueError(f"{folder}: needs runs of both cbba and ed-cbba on the same worlds")
     table = reduction_table(pairs)
     bundle_sizes = sorted(table["bundle_size"].unique())
+    shown = _draw_figures(results, pairs, table, bundle_sizes, figures)
+    windows_frame = window_table(results, pairs, _windows(results, pairs))
+    summary_frame = _summary(pairs, table, bundle_sizes)
+    lines = [
+        *_introduction(results, pairs, bundle_sizes),
+        markdown_table(summary_frame),
+        "",
+        _agreement(pairs),
+        "",
+        _reading(pairs, summary_frame, windows_frame),
+        "",
+        *_tasks_section(pairs),
+        *_windows_section(windows_frame),
+        *_figures_section(shown, bundle_sizes),
+        "## Per configuration",
+        "",
+        markdown_table(table),
+        "",
+    ]
+    report = out_dir / "REPORT.md"
+    report.write_text("\n".join(lines))
+    return report
+
+
+def _draw_figures(
+    results: Results, pairs: pd.DataFrame, table: pd.DataFrame, bundle_sizes: list, figures: Path
+) -> dict:
+    """The paper's Figs. 3-8 into ``figures``; returns which run Fig. 3 shows."""
     shown = figure_broadcasts_per_round(results, pairs, figures / "fig3_broadcasts_per_round.png")
     for k in bundle_sizes:
         figure_per_bundle(pairs, table, k, figures / f"fig4-6_bundle_{k}.png")
     if any(k >= 4 for k in bundle_sizes):
         figure_reduction_large_k(table, figures / "fig7_reduction_k4-8.png")
     figure_computation_time(results.runs, figures / "fig8_computation_time.png")
+    return shown
 
+
+def _windows(results: Results, pairs: pd.DataFrame) -> list[int]:
+    """The quiet windows to recount with: those no longer than the one the runs used."""
     quiet_rounds = results.manifest.get("resolved_scenario", {}).get("algorithm", {}).get(
         "quiet_rounds"
     )
     max_window = int(pairs["n_agents"].min()) if quiet_rounds is None else int(quiet_rounds)
-    windows = sorted({w for w in (1, 2, 3, 4, 5, 6, 8, 10) if w <= max_window})
-    windows_frame = window_table(results, pairs, windows)
+    return sorted({w for w in (1, 2, 3, 4, 5, 6, 8, 10) if w <= max_window})
 
+
+def _summary(pairs: pd.DataFrame, table: pd.DataFrame, bundle_sizes: list) -> pd.DataFrame:
+    """Per K: the paper's maximum reduction beside ours, and how often the runs agree."""
     summary = []
     for k in bundle_sizes:
         sub = table[table["bundle_size"] == k]
@@ -227,14 +261,16 @@ def write_report(folder: str | Path, out: str | Path | None = None) -> Path:
                 * (by_k["convergence_round_a"] <= by_k["round_bound_a"]).mean(),
             }
         )
-    summary_frame = pd.DataFrame(summary)
-    distance_diff = (pairs["total_distance_m_b"] - pairs["total_distance_m_a"]).abs()
-    best_window = _closest_window(windows_frame)
+    return pd.DataFrame(summary)
+
+
+def _introduction(results: Results, pairs: pd.DataFrame, bundle_sizes: list) -> list[str]:
+    """Title, what was run, and how the reductions are counted."""
     n_runs = len(results.runs)
     total_wall = float(results.runs["wall_time_s"].sum())
-
-    lines = [
-        f"# Reproduction of the ED-CBBA paper's evaluation: `{results.manifest.get('scenario', '')}`",
+    scenario = results.manifest.get("scenario", "")
+    return [
+        f"# Reproduction of the ED-CBBA paper's evaluation: `{scenario}`",
         "",
         f"{n_runs} runs ({len(pairs)} worlds, each run with CBBA and with ED-CBBA), "
         f"N_a = {', '.join(str(n) for n in sorted(pairs['n_agents'].unique()))}, "
@@ -250,8 +286,13 @@ def write_report(folder: str | Path, out: str | Path | None = None) -> Path:
         "winners and each task's winner holds it), and up to **termination** (the run's "
         "quiet rule: no agent's bids or winners changed for N_a rounds, the MIT-ACL rule).",
         "",
-        markdown_table(summary_frame),
-        "",
+    ]
+
+
+def _agreement(pairs: pd.DataFrame) -> str:
+    """How often ED-CBBA ends where CBBA does, and how the round bound holds."""
+    distance_diff = (pairs["total_distance_m_b"] - pairs["total_distance_m_a"]).abs()
+    return (
         f"ED-CBBA's allocation equals CBBA's in {100 * pairs['same_allocation'].mean():.1f}% "
         f"of worlds; iteration counts to convergence are equal in "
         f"{100 * (pairs['convergence_round_a'] == pairs['convergence_round_b']).mean():.1f}%; "
@@ -259,11 +300,14 @@ def write_report(folder: str | Path, out: str | Path | None = None) -> Path:
         f"T <= N_min * D holds in "
         f"{100 * (pairs['convergence_round_a'] <= pairs['round_bound_a']).mean():.1f}% of "
         f"runs (largest T / (N_min D) = "
-        f"{(pairs['convergence_round_a'] / pairs['round_bound_a']).max():.2f}).",
-        "",
-        _reading(pairs, summary_frame, windows_frame),
-        "",
-        *_tasks_section(pairs),
+        f"{(pairs['convergence_round_a'] / pairs['round_bound_a']).max():.2f})."
+    )
+
+
+def _windows_section(windows: pd.DataFrame) -> list[str]:
+    """The runs recounted under shorter quiet windows, and the one closest to the paper."""
+    closest = _closest_window(windows)
+    return [
         "## Which counting rule gives the paper's numbers",
         "",
         "The same runs, recounted as if each had ended after w rounds without any change "
@@ -271,13 +315,22 @@ def write_report(folder: str | Path, out: str | Path | None = None) -> Path:
         "tail):",
         "",
         markdown_table(
-            windows_frame.pivot(index="window", columns="bundle_size", values="max")
+            windows.pivot(index="window", columns="bundle_size", values="max")
             .rename(columns=lambda k: f"K={k} max %")
             .reset_index()
         ),
         "",
-        best_window,
+        ""
+        if closest is None
+        else f"Closest to the paper's maxima: w = {closest[0]} quiet rounds (mean absolute "
+        f"difference {closest[1]:.1f} percentage points over K).",
         "",
+    ]
+
+
+def _figures_section(shown: dict, bundle_sizes: list) -> list[str]:
+    """The list of figures drawn."""
+    return [
         "## Figures",
         "",
         f"- `figures/fig3_broadcasts_per_round.png`: one run (N_a = {shown['n_agents']}, "
@@ -292,28 +345,24 @@ def write_report(folder: str | Path, out: str | Path | None = None) -> Path:
         else "",
         "- `figures/fig8_computation_time.png`: wall time of one simulated run.",
         "",
-        "## Per configuration",
-        "",
-        markdown_table(table),
-        "",
     ]
-    report = out_dir / "REPORT.md"
-    report.write_text("\n".join(lines))
-    return report
 
 
-def _closest_window(windows: pd.DataFrame) -> str:
+def _closest_window(windows: pd.DataFrame) -> tuple[int, float] | None:
+    """The quiet window whose max reductions come closest to the paper's maxima.
+
+    Returns:
+        ``(window, mean absolute difference over K in percentage points)``, or None when
+        no window was recounted.
+    """
     if windows.empty:
-        return ""
+        return None
     errors = []
     for window, by_w in windows.groupby("window"):
         paper = by_w["bundle_size"].map(PAPER_MAX_REDUCTION)
         errors.append((float(np.mean(np.abs(by_w["max"] - paper))), int(window)))
     error, window = min(errors)
-    return (
-        f"Closest to the paper's maxima: w = {window} quiet rounds (mean absolute "
-        f"difference {error:.1f} percentage points over K)."
-    )
+    return window, error
 
 
 def _reading(pairs: pd.DataFrame, summary: pd.DataFrame, windows: pd.DataFrame) -> str:
@@ -333,14 +382,9 @@ def _reading(pairs: pd.DataFrame, summary: pd.DataFrame, windows: pd.DataFrame) 
         f"{(term_max - paper).mean():+.0f} points from the paper's maxima: CBBA keeps "
         "broadcasting through the quiet window, ED-CBBA is silent in it.",
     ]
-    if not windows.empty:
-        errors = []
-        for window, by_w in windows.groupby("window"):
-            errors.append(
-                (float(np.mean(np.abs(by_w["max"] - by_w["bundle_size"].map(PAPER_MAX_REDUCTION)))),
-                 int(window))  # fmt: skip
-            )
-        error, window = min(errors)
+    closest = _closest_window(windows)
+    if closest is not None:
+        window, error = closest
         lines.append(
             f"- The paper's maxima come back when a run ends {window} rounds after the last "
             f"change (within {error:.1f} points on average over K): its numbers match a "
