@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 from rich.progress import (
@@ -16,11 +17,13 @@ from rich.progress import (
 )
 
 from edcbba.experiment import Executor, chunked, default_workers, expand, make_executor
-from edcbba.run import RunSpec
 from edcbba.scenario import ScenarioError, load_scenario
 from edcbba.store import ResultsStore, StoreConflict
 from edcbba_cli.output import console, errors, fail
 from edcbba_cli.summary import summary_table
+
+if TYPE_CHECKING:
+    from edcbba.run import RunSpec
 
 
 def run(
