@@ -108,8 +108,14 @@ def broadcasts_under_window(rounds: pd.DataFrame, window: int) -> pd.Series:
 
 
 def reduction_percent(cbba: pd.Series, ed: pd.Series) -> float:
-    """100 * (1 - mean(ED) / mean(CBBA)): the paper's percentage reduction."""
-    return float(100.0 * (1.0 - ed.mean() / cbba.mean()))
+    """100 * (1 - mean(ED) / mean(CBBA)): the paper's percentage reduction.
+
+    NaN when either series has no value (e.g. broadcasts to agreement in a cell where
+    no run agreed).
+    """
+    # The store writes nullable columns, whose mean over no values is pd.NA, not NaN.
+    reduction = 100.0 * (1.0 - ed.mean() / cbba.mean())
+    return float("nan") if pd.isna(reduction) else float(reduction)
 
 
 def open_report(folder: str | Path, out: str | Path | None) -> tuple[Results, Path, Path]:

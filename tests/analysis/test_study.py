@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import math
+import shutil
 import subprocess
 import sys
 
 import pandas as pd
 import pytest
 
-from analysis.results import Results, allocation_signature
+from analysis.results import Results, allocation_signature, reduction_percent
 from analysis.study import versus_baseline, write_study_report
 
 
@@ -76,3 +78,32 @@ def test_no_baseline_no_section():
     runs = pd.DataFrame({"protocol": ["ed-cbba"], "run_id": ["a"], "replicate": [0]})
     assert versus_baseline(runs, pd.DataFrame(columns=["run_id", "agent", "order", "task",
                                                        "bid"]), []).empty  # fmt: skip
+
+
+def test_reduction_percent_over_no_values_is_nan():
+    # Nullable columns (as the store writes them) average to pd.NA over no values.
+    none = pd.Series([], dtype="Int64")
+    assert math.isnan(reduction_percent(none, pd.Series([3, 4], dtype="Int64")))
+    assert math.isnan(reduction_percent(pd.Series([3, 4], dtype="Int64"), none))
+    assert reduction_percent(pd.Series([4, 4], dtype="Int64"), pd.Series([3, 3])) == 25.0
+
+
+def test_report_when_no_baseline_run_of_a_cell_agreed(loss_study, tmp_path):
+    folder = tmp_path / "stalled"
+    shutil.copytree(loss_study.folder, folder)
+    runs = pd.read_parquet(folder / "runs.parquet")
+    assert runs["broadcasts"].dtype == "Int64"
+    stalled = (runs["protocol"] == "cbba") & (runs["channel.loss.p"] == 0.3)
+    runs.loc[stalled, "converged"] = False
+    runs.loc[stalled, ["broadcasts", "convergence_round", "convergence_time_s"]] = pd.NA
+    runs.to_parquet(folder / "runs.parquet")
+    report = write_study_report(folder, tmp_path / "out").read_text()
+    assert "## Against CBBA on the same worlds" in report
+    table = versus_baseline(
+        Results.load(folder).runs, loss_study.assignments, ["channel.loss.p"]
+    ).set_index("channel.loss.p")
+    # No CBBA run of the lossy cell agreed: no reduction up to agreement, no time ratio.
+    assert math.isnan(table.loc[0.3, "full_fewer_to_agreement_pct"])
+    assert math.isnan(table.loc[0.3, "time_ratio"])
+    assert not math.isnan(table.loc[0.3, "full_fewer_total_pct"])
+    assert not math.isnan(table.loc[0.0, "full_fewer_to_agreement_pct"])
