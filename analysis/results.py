@@ -108,8 +108,14 @@ def broadcasts_under_window(rounds: pd.DataFrame, window: int) -> pd.Series:
 
 
 def reduction_percent(cbba: pd.Series, ed: pd.Series) -> float:
-    """100 * (1 - mean(ED) / mean(CBBA)): the paper's percentage reduction."""
-    return float(100.0 * (1.0 - ed.mean() / cbba.mean()))
+    """100 * (1 - mean(ED) / mean(CBBA)): the paper's percentage reduction.
+
+    NaN when either series has no value (e.g. broadcasts to agreement in a cell where
+    no run agreed).
+    """
+    # The store writes nullable columns, whose mean over no values is pd.NA, not NaN.
+    reduction = 100.0 * (1.0 - ed.mean() / cbba.mean())
+    return float("nan") if pd.isna(reduction) else float(reduction)
 
 
 def open_report(folder: str | Path, out: str | Path | None) -> tuple[Results, Path, Path]:
@@ -119,6 +125,57 @@ def open_report(folder: str | Path, out: str | Path | None) -> tuple[Results, Pa
     figures = out_dir / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     return results, out_dir, figures
+
+
+#: The measures of :func:`summary_frame`: output column -> (runs column, aggregation).
+SUMMARY_MEASURES = {
+    "converged": ("converged", "sum"),
+    "rounds": ("rounds", "mean"),
+    "broadcasts": ("broadcasts", "mean"),
+    "broadcasts_total": ("broadcasts_total", "mean"),
+    "total_score": ("total_score", "mean"),
+}
+
+
+def summary_frame(runs: pd.DataFrame, swept: list[str]) -> pd.DataFrame:
+    """Per protocol and swept value: run count, runs converged and mean measures.
+
+    Groups appear in the order of their first run; a missing swept value is a group
+    of its own.
+
+    Args:
+        runs: one row per run (the ``runs`` table, failed runs left out).
+        swept: the swept dotted keys; ``algorithm.protocol`` is covered by ``protocol``.
+
+    Returns:
+        One row per group: the group keys (``protocol``, then the other swept keys), then
+        ``runs``, ``converged`` (how many converged), and the means of ``rounds``,
+        ``broadcasts`` (to convergence), ``broadcasts_total`` (to termination) and
+        ``total_score``.
+    """
+    keys = summary_keys(swept)
+    groups, rows = [], []
+    for group, frame in runs.groupby(keys, sort=False, dropna=False):
+        groups.append(group if isinstance(group, tuple) else (group,))
+        row = {"runs": len(frame)}
+        for column, (source, how) in SUMMARY_MEASURES.items():
+            value = frame[source].sum() if how == "sum" else frame[source].mean()
+            row[column] = int(value) if how == "sum" else float(value)
+        rows.append(row)
+    # Key columns keep the runs table's dtypes: a swept count stays an integer.
+    out = pd.DataFrame(
+        {
+            key: pd.Series([values[n] for values in groups], dtype=runs[key].dtype)
+            for n, key in enumerate(keys)
+        }
+    )
+    measures = pd.DataFrame(rows, columns=["runs", *SUMMARY_MEASURES])
+    return pd.concat([out, measures], axis=1)
+
+
+def summary_keys(swept: list[str]) -> list[str]:
+    """The group keys of :func:`summary_frame`: the protocol, then the other swept keys."""
+    return ["protocol"] + [k for k in swept if k != "algorithm.protocol"]
 
 
 def markdown_table(frame: pd.DataFrame, floatfmt: str = ".1f") -> str:

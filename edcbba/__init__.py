@@ -2,8 +2,8 @@
 
 The pure algorithm is in :mod:`edcbba.core`; this package adds the protocols, the SimPy
 drivers, the scenario schema, one run (spec -> simulate -> measure), batches and the
-results store; `docs/DESIGN.md` maps every module. Its
-exports load on first use, so that importing :mod:`edcbba.core` alone stays pure.
+results store (the command line is :mod:`edcbba_cli`; `docs/DESIGN.md` maps every
+module). Its exports load on first use, so that importing :mod:`edcbba.core` alone stays pure.
 """
 
 from __future__ import annotations

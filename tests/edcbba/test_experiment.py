@@ -1,4 +1,5 @@
-"""Batches: the same rows on every back end, loss-free resume after SIGKILL, failures kept."""
+"""Batches (:mod:`edcbba.experiment`): the same rows on every back end, loss-free resume after
+SIGKILL, failures kept; and every swept protocol on one world for ``edcbba show``."""
 
 from __future__ import annotations
 
@@ -9,12 +10,15 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
 from edcbba import experiment
-from edcbba.cli import app
+from edcbba.run import RunSpec, run_one
+from edcbba.scenario import parse_scenario
+from edcbba_cli.app import app
 
 BATCH = """
 name: batch
@@ -170,15 +174,52 @@ def test_a_failing_run_is_recorded_and_the_batch_goes_on(reference, tmp_path, mo
     assert_same(read(out), ref)
 
 
-def test_runs_columns_keep_their_order_whichever_part_comes_first():
-    from edcbba.store import normalise_runs
+SHOWN = """
+name: shown
+seed: 11
+replicates: 3
+world:
+  agents: {count: 6, placement: chained}
+  tasks: {count: 9}
+algorithm: {protocol: cbba, bundle_size: 2}
+channel: {range_m: 10}
+sweep:
+  algorithm.bundle_size: [1, 3]
+  algorithm.protocol: [ed-cbba, cbba]
+"""
 
-    failed = pd.DataFrame([{"run_id": "a", "replicate": 0, "error": "x", "error_details": ""}])
-    ok = pd.DataFrame(
-        [{"run_id": "b", "replicate": 1, "rounds": 3, "error": None, "error_details": None}]
-    )
-    one = normalise_runs(pd.concat([failed, ok], ignore_index=True))
-    other = normalise_runs(pd.concat([ok, failed], ignore_index=True))
-    assert list(one.columns) == list(other.columns) == [
-        "run_id", "replicate", "rounds", "error", "error_details",
-    ]
+
+def test_same_world_runs_give_every_protocol_the_same_world():
+    sc = parse_scenario(SHOWN)
+    points = sc.run_settings()
+    point = next(n for n, (swept, _) in enumerate(points) if swept["algorithm.bundle_size"] == 3)
+    outcomes = experiment.same_world_runs(sc, point, replicate=2)
+    assert list(outcomes) == ["ed-cbba", "cbba"]
+    worlds = [outcome.world for outcome in outcomes.values()]
+    links = [sorted(outcome.graph.edges()) for outcome in outcomes.values()]
+    for world in worlds[1:]:
+        np.testing.assert_array_equal(world.agent_positions_m, worlds[0].agent_positions_m)
+        np.testing.assert_array_equal(world.task_positions_m, worlds[0].task_positions_m)
+    assert links[0] == links[1]
+    # Each protocol's run is the one the batch would make of that world.
+    for protocol, outcome in outcomes.items():
+        assert all(len(s.bundle) <= 3 for s in outcome.states)
+        resolved = next(
+            r for swept, r in points
+            if swept == {"algorithm.bundle_size": 3, "algorithm.protocol": protocol}
+        )  # fmt: skip
+        row = run_one(RunSpec(resolved, 2)).run
+        assert row["convergence_round"] == outcome.log.convergence_round
+        assert row["n_agents"] == outcome.world.n_agents
+
+
+def test_same_world_runs_without_a_protocol_sweep_run_the_named_protocol():
+    sc = parse_scenario(SHOWN.replace("  algorithm.protocol: [ed-cbba, cbba]\n", ""))
+    assert list(experiment.same_world_runs(sc, 0, 0)) == ["cbba"]
+
+
+@pytest.mark.parametrize(("point", "replicate"), [(2, 0), (-1, 0), (0, 3), (0, -1)])
+def test_same_world_runs_reject_an_index_out_of_range(point, replicate):
+    sc = parse_scenario(SHOWN.replace("  algorithm.protocol: [ed-cbba, cbba]\n", ""))
+    with pytest.raises(IndexError):
+        experiment.same_world_runs(sc, point, replicate)
