@@ -17,7 +17,7 @@ import traceback
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from typing import Any, Protocol
+from typing import Protocol
 
 from edcbba.outcome import Outcome
 from edcbba.run import RunResult, RunSpec, failed_result, run_one, simulate
