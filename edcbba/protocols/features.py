@@ -87,11 +87,19 @@ class SentHistory(NoEvidence):
         sender's view, that broadcast did not reach it.
         """
         stale = np.zeros(n_agents, dtype=bool)
-        batch = [d for deliveries in full for d in deliveries]
+        # One receiver's q-th message at a time, as consensus applies them: the arrays
+        # stay the size of one message per agent, however many arrived.
+        depth = max((len(d) for d in full), default=0)
+        for q in range(depth):
+            batch = [d[q] for d in full if len(d) > q]
+            stale[self._stale_receivers(batch, break_ties)] = True
+        return stale
+
+    def _stale_receivers(self, batch: list, break_ties: bool) -> np.ndarray:
         pairs = [(d, self.before(d.receiver, d.payload.round_index)) for d in batch]
         pairs = [(d, mine) for d, mine in pairs if mine is not None]
         if not pairs:
-            return stale
+            return np.zeros(0, dtype=np.int64)
         theirs = stack_states([d.payload for d, _ in pairs])
         ours = stack_states([mine for _, mine in pairs])
         moved = would_change(
@@ -101,8 +109,7 @@ class SentHistory(NoEvidence):
             *ours,
             break_ties,
         )
-        stale[np.array([d.receiver for d, _ in pairs])[moved]] = True
-        return stale
+        return np.array([d.receiver for d, _ in pairs], dtype=np.int64)[moved]
 
 
 # Relay pruning, sync mode -------------------------------------------------------------
