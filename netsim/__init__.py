@@ -3,8 +3,14 @@
 It never imports the task-allocation packages. Build a `Medium` from a
 `ChannelConfig` (directly, or from a scenario's plain dict with
 `channel_config_from_mapping`), node positions and a `numpy.random.Generator`; each
-node then sends with ``medium.radio(i).send(payload, size_bytes)`` and receives
-`Delivery` objects in ``medium.radio(i).inbox``.
+node then sends with ``medium.radio(i).send(payload, size_bytes)``, waits with
+``yield medium.radio(i).arrival()`` and takes its `Delivery` objects with
+``medium.radio(i).take_arrived()``. `netsim.interface` states that contract.
+
+Modules: `netsim.config` (validated settings) and `netsim.presets`; `netsim.medium`
+wires `netsim.topology`, `netsim.reception`, `netsim.mac`, `netsim.loss` and
+`netsim.phy` into a transmitter (`netsim.transmitter`) behind each `Radio`
+(`netsim.radio`).
 """
 
 from netsim.config import (
@@ -16,10 +22,12 @@ from netsim.config import (
     PhyConfig,
     channel_config_from_mapping,
 )
+from netsim.interface import Channel, Port
 from netsim.medium import ChannelCounters, Delivery, Medium, Radio
 
 __all__ = [
     "PRESETS",
+    "Channel",
     "ChannelConfig",
     "ChannelConfigError",
     "ChannelCounters",
@@ -28,6 +36,7 @@ __all__ = [
     "MacConfig",
     "Medium",
     "PhyConfig",
+    "Port",
     "Radio",
     "channel_config_from_mapping",
 ]

@@ -1,16 +1,32 @@
 """Typed, validated configuration of the radio channel.
 
 Each component is given only its own slice of the scenario: the medium receives a
-`ChannelConfig`, which holds a `LossConfig`. Both are frozen dataclasses whose
-`__post_init__` rejects a bad value with a `ChannelConfigError` (a `ValueError`) naming the field, the value
-and the allowed range, so a mistake surfaces at construction rather than mid-run.
+`ChannelConfig`, which holds a `LossConfig`, a `MacConfig` and a `PhyConfig`. All are
+frozen dataclasses whose `__post_init__` rejects a bad value with a
+`ChannelConfigError` (a `ValueError`) naming the field, the value and the allowed
+range, so a mistake surfaces at construction rather than mid-run. Model names are
+checked against the tuples beside each model registry (`netsim.loss`, `netsim.mac`,
+`netsim.reception`, `netsim.phy`).
 """
 
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass, field, fields
+
+from netsim._checks import (
+    ChannelConfigError,
+    check_bool,
+    check_choice,
+    check_finite,
+    check_int,
+    check_range,
+)
+from netsim.loss import LOSS_MODELS
+from netsim.mac import MAC_KINDS
+from netsim.phy import FADING_MODELS, PATH_LOSS_MODELS, SPEED_OF_LIGHT_MPS
+from netsim.presets import PRESETS
+from netsim.reception import RECEPTION_MODELS
 
 __all__ = [
     "FADING_MODELS",
@@ -26,51 +42,6 @@ __all__ = [
     "PhyConfig",
     "channel_config_from_mapping",
 ]
-
-LOSS_MODELS: tuple[str, ...] = ("none", "bernoulli", "gilbert_elliott")
-"""Names accepted by `LossConfig.model`."""
-
-RECEPTION_MODELS: tuple[str, ...] = ("ideal", "unit_disk", "sinr")
-"""Names accepted by `ChannelConfig.reception`."""
-
-MAC_KINDS: tuple[str, ...] = ("none", "jitter", "csma", "csma_802154")
-"""Names accepted by `MacConfig.kind`."""
-
-PATH_LOSS_MODELS: tuple[str, ...] = ("log_distance", "friis")
-"""Names accepted by `PhyConfig.path_loss`."""
-
-FADING_MODELS: tuple[str, ...] = ("none", "rayleigh", "nakagami")
-"""Names accepted by `PhyConfig.fading`."""
-
-
-class ChannelConfigError(ValueError):
-    """A channel setting is invalid; the message names the key, the value and what is allowed."""
-
-
-def _check_range(
-    name: str,
-    value: float,
-    low: float,
-    high: float,
-    *,
-    low_open: bool = False,
-    high_open: bool = False,
-) -> None:
-    """Raise `ValueError` unless `low <= value <= high` (with the given open ends).
-
-    NaN fails every comparison, so it is rejected too.
-    """
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ChannelConfigError(f"{name}={value!r} must be a real number")
-    above_low = value > low if low_open else value >= low
-    below_high = value < high if high_open else value <= high
-    if not (above_low and below_high):
-        left = "(" if low_open else "["
-        right = ")" if high_open else "]"
-        raise ChannelConfigError(
-            f"{name}={value!r} is outside the allowed range {left}{low}, {high}{right}"
-        )
-
 
 @dataclass(frozen=True)
 class LossConfig:
@@ -104,11 +75,11 @@ class LossConfig:
             )
         # Every field is checked whatever the model, so a typo in an unused
         # parameter cannot lie dormant until someone switches models.
-        _check_range("p", self.p, 0.0, 1.0, high_open=True)
-        _check_range("p_good_to_bad", self.p_good_to_bad, 0.0, 1.0)
-        _check_range("p_bad_to_good", self.p_bad_to_good, 0.0, 1.0, low_open=True)
-        _check_range("loss_good", self.loss_good, 0.0, 1.0)
-        _check_range("loss_bad", self.loss_bad, 0.0, 1.0)
+        check_range("p", self.p, 0.0, 1.0, high_open=True)
+        check_range("p_good_to_bad", self.p_good_to_bad, 0.0, 1.0)
+        check_range("p_bad_to_good", self.p_bad_to_good, 0.0, 1.0, low_open=True)
+        check_range("loss_good", self.loss_good, 0.0, 1.0)
+        check_range("loss_bad", self.loss_bad, 0.0, 1.0)
 
     def stationary_bad(self) -> float:
         """Return the Gilbert-Elliott stationary probability of the bad state.
@@ -134,30 +105,6 @@ class LossConfig:
         return pi_bad * self.loss_bad + (1.0 - pi_bad) * self.loss_good
 
 
-def _check_choice(name: str, value: object, allowed: tuple[str, ...], what: str) -> None:
-    if value not in allowed:
-        raise ChannelConfigError(
-            f"{name}={value!r} is not a known {what}; allowed: {', '.join(allowed)}"
-        )
-
-
-def _check_int(name: str, value: object, low: int, high: int | None = None) -> None:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise ChannelConfigError(f"{name}={value!r} must be an integer")
-    if value < low or (high is not None and value > high):
-        top = "inf" if high is None else str(high)
-        raise ChannelConfigError(f"{name}={value!r} is outside the allowed range [{low}, {top}]")
-
-
-def _check_bool(name: str, value: object) -> None:
-    if not isinstance(value, bool):
-        raise ChannelConfigError(f"{name}={value!r} must be true or false")
-
-
-def _check_finite(name: str, value: float) -> None:
-    _check_range(name, value, -math.inf, math.inf, low_open=True, high_open=True)
-
-
 @dataclass(frozen=True)
 class MacConfig:
     """Medium access before each frame.
@@ -170,7 +117,6 @@ class MacConfig:
             retry, no EIFS) or ``"csma_802154"`` (802.15.4 unslotted CSMA-CA).
         jitter_s: Maximum jitter, >= 0.
         slot_s: 802.11 slot time (9 us for 802.11a/g OFDM), > 0.
-        sifs_s: 802.11 SIFS (16 us); kept for completeness, broadcast uses only DIFS.
         difs_s: 802.11 DIFS = SIFS + 2 slots (34 us).
         cw_min: 802.11 minimum contention window (15): backoff is drawn from
             ``0..cw_min`` slots. Broadcast never doubles it.
@@ -189,7 +135,6 @@ class MacConfig:
     kind: str = "none"
     jitter_s: float = 0.01
     slot_s: float = 9e-6
-    sifs_s: float = 16e-6
     difs_s: float = 34e-6
     cw_min: int = 15
     backoff_unit_s: float = 320e-6
@@ -200,24 +145,23 @@ class MacConfig:
     turnaround_s: float = 0.0
 
     def __post_init__(self) -> None:
-        _check_choice("kind", self.kind, MAC_KINDS, "MAC")
-        _check_range("jitter_s", self.jitter_s, 0.0, math.inf, high_open=True)
-        _check_range("slot_s", self.slot_s, 0.0, math.inf, low_open=True, high_open=True)
-        _check_range("sifs_s", self.sifs_s, 0.0, math.inf, high_open=True)
-        _check_range("difs_s", self.difs_s, 0.0, math.inf, high_open=True)
-        _check_int("cw_min", self.cw_min, 0, 1 << 20)
-        _check_range(
+        check_choice("kind", self.kind, MAC_KINDS, "MAC")
+        check_range("jitter_s", self.jitter_s, 0.0, math.inf, high_open=True)
+        check_range("slot_s", self.slot_s, 0.0, math.inf, low_open=True, high_open=True)
+        check_range("difs_s", self.difs_s, 0.0, math.inf, high_open=True)
+        check_int("cw_min", self.cw_min, 0, 1 << 20)
+        check_range(
             "backoff_unit_s", self.backoff_unit_s, 0.0, math.inf, low_open=True, high_open=True
         )
-        _check_int("min_be", self.min_be, 0, 30)
-        _check_int("max_be", self.max_be, 0, 30)
+        check_int("min_be", self.min_be, 0, 30)
+        check_int("max_be", self.max_be, 0, 30)
         if self.max_be < self.min_be:
             raise ChannelConfigError(
                 f"max_be={self.max_be!r} must be >= min_be={self.min_be!r}"
             )
-        _check_int("max_backoffs", self.max_backoffs, 0, 1000)
-        _check_range("cca_s", self.cca_s, 0.0, math.inf, high_open=True)
-        _check_range("turnaround_s", self.turnaround_s, 0.0, math.inf, high_open=True)
+        check_int("max_backoffs", self.max_backoffs, 0, 1000)
+        check_range("cca_s", self.cca_s, 0.0, math.inf, high_open=True)
+        check_range("turnaround_s", self.turnaround_s, 0.0, math.inf, high_open=True)
 
 
 @dataclass(frozen=True)
@@ -279,11 +223,11 @@ class PhyConfig:
     nakagami_m: float = 1.0
 
     def __post_init__(self) -> None:
-        _check_finite("tx_power_dbm", self.tx_power_dbm)
-        _check_choice("path_loss", self.path_loss, PATH_LOSS_MODELS, "path-loss model")
-        _check_range("exponent", self.exponent, 0.0, math.inf, low_open=True, high_open=True)
-        _check_finite("reference_loss_db", self.reference_loss_db)
-        _check_range(
+        check_finite("tx_power_dbm", self.tx_power_dbm)
+        check_choice("path_loss", self.path_loss, PATH_LOSS_MODELS, "path-loss model")
+        check_range("exponent", self.exponent, 0.0, math.inf, low_open=True, high_open=True)
+        check_finite("reference_loss_db", self.reference_loss_db)
+        check_range(
             "reference_distance_m",
             self.reference_distance_m,
             0.0,
@@ -291,41 +235,29 @@ class PhyConfig:
             low_open=True,
             high_open=True,
         )
-        _check_range(
+        check_range(
             "frequency_hz", self.frequency_hz, 0.0, math.inf, low_open=True, high_open=True
         )
-        _check_range("system_loss", self.system_loss, 1.0, math.inf, high_open=True)
-        _check_range("noise_figure_db", self.noise_figure_db, 0.0, math.inf, high_open=True)
-        _check_range(
+        check_range("system_loss", self.system_loss, 1.0, math.inf, high_open=True)
+        check_range("noise_figure_db", self.noise_figure_db, 0.0, math.inf, high_open=True)
+        check_range(
             "bandwidth_hz", self.bandwidth_hz, 0.0, math.inf, low_open=True, high_open=True
         )
-        _check_finite("sensitivity_dbm", self.sensitivity_dbm)
+        check_finite("sensitivity_dbm", self.sensitivity_dbm)
         if self.preamble_detection_dbm is not None:
-            _check_finite("preamble_detection_dbm", self.preamble_detection_dbm)
-        _check_finite("preamble_detection_snr_db", self.preamble_detection_snr_db)
-        _check_finite("cca_threshold_dbm", self.cca_threshold_dbm)
-        _check_finite("sinr_threshold_db", self.sinr_threshold_db)
-        _check_range(
+            check_finite("preamble_detection_dbm", self.preamble_detection_dbm)
+        check_finite("preamble_detection_snr_db", self.preamble_detection_snr_db)
+        check_finite("cca_threshold_dbm", self.cca_threshold_dbm)
+        check_finite("sinr_threshold_db", self.sinr_threshold_db)
+        check_range(
             "shadowing_sigma_db", self.shadowing_sigma_db, 0.0, math.inf, high_open=True
         )
-        _check_choice("fading", self.fading, FADING_MODELS, "fading model")
-        _check_range("nakagami_m", self.nakagami_m, 0.5, math.inf, high_open=True)
+        check_choice("fading", self.fading, FADING_MODELS, "fading model")
+        check_range("nakagami_m", self.nakagami_m, 0.5, math.inf, high_open=True)
 
     def noise_dbm(self) -> float:
         """Return thermal noise power: ``-174 + 10 log10(bandwidth_hz) + noise_figure_db``."""
         return -174.0 + 10.0 * math.log10(self.bandwidth_hz) + self.noise_figure_db
-
-    def path_loss_db(self, distance_m: float) -> float:
-        """Return the mean path loss in dB at `distance_m` (no shadowing, no fading)."""
-        d = max(float(distance_m), self.reference_distance_m)
-        if self.path_loss == "log_distance":
-            return self.reference_loss_db + 10.0 * self.exponent * math.log10(
-                d / self.reference_distance_m
-            )
-        wavelength_m = 299_792_458.0 / self.frequency_hz
-        return 20.0 * math.log10(4.0 * math.pi * d / wavelength_m) + 10.0 * math.log10(
-            self.system_loss
-        )
 
 
 @dataclass(frozen=True)
@@ -370,7 +302,7 @@ class ChannelConfig:
     range_m: float = 10.0
     bitrate_bps: float = 250_000.0
     preamble_s: float = 0.0
-    propagation_speed_mps: float = 299_792_458.0
+    propagation_speed_mps: float = SPEED_OF_LIGHT_MPS
     loss: LossConfig = field(default_factory=LossConfig)
     interference_range_m: float | None = None
     detection_range_m: float | None = None
@@ -384,40 +316,40 @@ class ChannelConfig:
     phy: PhyConfig = field(default_factory=PhyConfig)
 
     def __post_init__(self) -> None:
-        _check_range("range_m", self.range_m, 0.0, math.inf, low_open=True)
-        _check_range("bitrate_bps", self.bitrate_bps, 0.0, math.inf, low_open=True, high_open=True)
-        _check_range("preamble_s", self.preamble_s, 0.0, math.inf, high_open=True)
-        _check_range(
+        check_range("range_m", self.range_m, 0.0, math.inf, low_open=True)
+        check_range("bitrate_bps", self.bitrate_bps, 0.0, math.inf, low_open=True, high_open=True)
+        check_range("preamble_s", self.preamble_s, 0.0, math.inf, high_open=True)
+        check_range(
             "propagation_speed_mps", self.propagation_speed_mps, 0.0, math.inf, low_open=True
         )
         if not isinstance(self.loss, LossConfig):
             raise ChannelConfigError(f"loss={self.loss!r} must be a LossConfig")
         if self.interference_range_m is not None:
-            _check_range("interference_range_m", self.interference_range_m, 0.0, math.inf)
+            check_range("interference_range_m", self.interference_range_m, 0.0, math.inf)
             if self.interference_range_m < self.range_m:
                 raise ChannelConfigError(
                     f"interference_range_m={self.interference_range_m!r} must be >= "
                     f"range_m={self.range_m!r}"
                 )
         if self.detection_range_m is not None:
-            _check_range("detection_range_m", self.detection_range_m, 0.0, math.inf)
+            check_range("detection_range_m", self.detection_range_m, 0.0, math.inf)
             if self.detection_range_m < self.range_m:
                 raise ChannelConfigError(
                     f"detection_range_m={self.detection_range_m!r} must be >= "
                     f"range_m={self.range_m!r} (a node that can decode a frame can sense it)"
                 )
-        _check_int("header_bytes", self.header_bytes, 0)
+        check_int("header_bytes", self.header_bytes, 0)
         if self.max_frame_bytes is not None:
-            _check_int("max_frame_bytes", self.max_frame_bytes, 1)
+            check_int("max_frame_bytes", self.max_frame_bytes, 1)
             if self.max_frame_bytes <= self.header_bytes:
                 raise ChannelConfigError(
                     f"max_frame_bytes={self.max_frame_bytes!r} must be > "
                     f"header_bytes={self.header_bytes!r}"
                 )
-        _check_range("symbol_s", self.symbol_s, 0.0, math.inf, high_open=True)
-        _check_int("phy_overhead_bits", self.phy_overhead_bits, 0)
-        _check_choice("reception", self.reception, RECEPTION_MODELS, "reception model")
-        _check_bool("half_duplex", self.half_duplex)
+        check_range("symbol_s", self.symbol_s, 0.0, math.inf, high_open=True)
+        check_int("phy_overhead_bits", self.phy_overhead_bits, 0)
+        check_choice("reception", self.reception, RECEPTION_MODELS, "reception model")
+        check_bool("half_duplex", self.half_duplex)
         if not isinstance(self.mac, MacConfig):
             raise ChannelConfigError(f"mac={self.mac!r} must be a MacConfig")
         if not isinstance(self.phy, PhyConfig):
@@ -440,8 +372,8 @@ class ChannelConfig:
     def is_default_level(self) -> bool:
         """True for the ideal/lossy level (ideal reception, no MAC, no fragmentation).
 
-        At this level the medium keeps its original, contention-free code path and
-        draws nothing beyond the loss model's per-sender streams.
+        At this level the medium uses its contention-free transmitter and draws
+        nothing beyond the loss model's per-sender streams.
         """
         return self.reception == "ideal" and self.mac.kind == "none" and self.max_frame_bytes is None
 
@@ -457,7 +389,6 @@ class ChannelConfig:
             return self.preamble_s + n_symbols * self.symbol_s
         if self.phy_overhead_bits:
             return self.preamble_s + (self.phy_overhead_bits + 8.0 * frame_bytes) / self.bitrate_bps
-        # Kept as the original expression so default-level airtimes are bit-identical.
         return self.preamble_s + 8.0 * frame_bytes / self.bitrate_bps
 
     def fragment_sizes(self, size_bytes: int) -> list[int]:
@@ -475,115 +406,6 @@ class ChannelConfig:
         return sizes
 
 
-# Presets ------------------------------------------------------------------------
-
-PRESETS: dict[str, dict[str, object]] = {
-    # 802.11a/g/p broadcast at the lowest basic rate, 6 Mbps OFDM, on ns-3's default
-    # Wi-Fi channel. Airtime = 20 us + ceil((16 + 6 + 8 bytes) / 24) * 4 us; 36 bytes
-    # of MAC header (24) + LLC/SNAP (8) + FCS (4): 100 B payload -> 136 B -> 208 us.
-    # range_m is the -82 dBm preamble-detection distance (51.46 m), used only if the
-    # reception level is switched to unit_disk.
-    "wifi-6mbps": {
-        "range_m": 51.46,
-        "bitrate_bps": 6e6,
-        "preamble_s": 20e-6,
-        "symbol_s": 4e-6,
-        "phy_overhead_bits": 22,
-        "header_bytes": 36,
-        "reception": "sinr",
-        "mac": {"kind": "csma", "slot_s": 9e-6, "sifs_s": 16e-6, "difs_s": 34e-6, "cw_min": 15},
-        "phy": {
-            "tx_power_dbm": 16.0206,
-            "path_loss": "log_distance",
-            "exponent": 3.0,
-            "reference_loss_db": 46.6777,
-            "reference_distance_m": 1.0,
-            "frequency_hz": 5.15e9,
-            "noise_figure_db": 7.0,
-            "bandwidth_hz": 20e6,
-            "sensitivity_dbm": -101.0,
-            "preamble_detection_dbm": -82.0,
-            "preamble_detection_snr_db": 4.0,
-            "cca_threshold_dbm": -82.0,
-            "sinr_threshold_db": 4.0,
-        },
-    },
-    # IEEE 802.15.4 O-QPSK at 2.4 GHz: 250 kbps; 6-byte PHY header (4 preamble + SFD +
-    # PHR) = 192 us; 11 bytes of MAC header + FCS per frame; PSDU <= 127 bytes, so a
-    # 160-byte message needs 2 frames. Unslotted CSMA-CA. Radio figures of a CC2420-
-    # class transceiver: 0 dBm, sensitivity -95 dBm, CCA -77 dBm, NF 10 dB over 2 MHz;
-    # SINR threshold 2 dB (approximate DSSS O-QPSK 1% PER point). Reference loss
-    # 40.05 dB = Friis at 2.4 GHz and 1 m; exponent 3 -> about 68 m range.
-    "802.15.4": {
-        "range_m": 68.0,
-        "bitrate_bps": 250_000.0,
-        "preamble_s": 192e-6,
-        "symbol_s": 0.0,
-        "phy_overhead_bits": 0,
-        "header_bytes": 11,
-        "max_frame_bytes": 127,
-        "reception": "sinr",
-        "mac": {
-            "kind": "csma_802154",
-            "backoff_unit_s": 320e-6,
-            "min_be": 3,
-            "max_be": 5,
-            "max_backoffs": 4,
-            "cca_s": 128e-6,
-            "turnaround_s": 192e-6,
-        },
-        "phy": {
-            "tx_power_dbm": 0.0,
-            "path_loss": "log_distance",
-            "exponent": 3.0,
-            "reference_loss_db": 40.05,
-            "reference_distance_m": 1.0,
-            "frequency_hz": 2.4e9,
-            "noise_figure_db": 10.0,
-            "bandwidth_hz": 2e6,
-            "sensitivity_dbm": -95.0,
-            "preamble_detection_dbm": None,
-            "cca_threshold_dbm": -77.0,
-            "sinr_threshold_db": 2.0,
-        },
-    },
-    # LoRa SF7, BW 125 kHz, CR 4/5 at 868 MHz: bit rate 7 * 125e3 / 2^7 * 4/5 =
-    # 5468.75 bps; symbol 1.024 ms. Airtime approximates Semtech's formula: preamble
-    # 8 + 4.25 symbols plus the 8 fixed payload symbols = 20.736 ms, then 20 header +
-    # 16 CRC bits + 8 bits per byte at 5468.75 bps (no rounding to symbols): 20 bytes
-    # on air -> 56.6 ms (Semtech: 56.6 ms). 13 bytes of LoRaWAN MAC overhead per frame,
-    # 255-byte PHY payload limit. 20 dBm, sensitivity -123 dBm (SX1276, SF7/125 kHz),
-    # SINR threshold -7.5 dB (SF7 demodulation floor; note this makes co-SF capture
-    # optimistic, Bor et al. 2016 use 6 dB), NF 6 dB. Pure ALOHA (mac none), as in
-    # LoRaWAN class A: pair it with mac.kind jitter for synchronised rounds.
-    # Reference loss 31.22 dB = Friis at 868 MHz and 1 m; exponent 3 -> about 5.3 km.
-    "lora-sf7": {
-        "range_m": 5300.0,
-        "bitrate_bps": 5468.75,
-        "preamble_s": 20.736e-3,
-        "symbol_s": 0.0,
-        "phy_overhead_bits": 36,
-        "header_bytes": 13,
-        "max_frame_bytes": 255,
-        "reception": "sinr",
-        "mac": {"kind": "none"},
-        "phy": {
-            "tx_power_dbm": 20.0,
-            "path_loss": "log_distance",
-            "exponent": 3.0,
-            "reference_loss_db": 31.22,
-            "reference_distance_m": 1.0,
-            "frequency_hz": 868e6,
-            "noise_figure_db": 6.0,
-            "bandwidth_hz": 125e3,
-            "sensitivity_dbm": -123.0,
-            "preamble_detection_dbm": None,
-            "cca_threshold_dbm": -123.0,
-            "sinr_threshold_db": -7.5,
-        },
-    },
-}
-"""Named radio presets: nested defaults that explicit keys override."""
 
 _SECTIONS: dict[str, type] = {"loss": LossConfig, "mac": MacConfig, "phy": PhyConfig}
 

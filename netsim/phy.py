@@ -1,23 +1,41 @@
-"""Power-based physical layer: gain matrix, noise and thresholds (pure numpy, no SimPy).
+"""Power-based physical layer: path loss, received power, fading (pure numpy, no SimPy).
 
-Used by the ``sinr`` reception level of `netsim.medium.Medium`. Everything here is
-computed once per run: mean received power between every pair of nodes (transmit power
-minus path loss plus symmetric log-normal shadowing) as one ``(n, n)`` matrix in mW, so
-that a frame's received power at every node is a single row, times a per-frame fading
-vector where fading is on.
+Used by the ``sinr`` reception model. Mean received power between every pair of nodes
+(transmit power minus path loss plus symmetric log-normal shadowing) is computed once
+per run as one ``(n, n)`` matrix in mW, so that a frame's received power at every node
+is a single row, times a per-frame fading vector where fading is on.
+
+Path-loss laws and fading models are registered by name in `PATH_LOSSES` and
+`FADINGS`; `PATH_LOSS_MODELS` and `FADING_MODELS` are the names the configuration
+accepts.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from netsim.config import PhyConfig
+if TYPE_CHECKING:
+    from netsim.config import PhyConfig
 
-__all__ = ["db_to_linear", "dbm_to_mw", "mean_rx_power_mw", "path_loss_db"]
+__all__ = [
+    "FADINGS",
+    "FADING_MODELS",
+    "PATH_LOSSES",
+    "PATH_LOSS_MODELS",
+    "SPEED_OF_LIGHT_MPS",
+    "Fading",
+    "db_to_linear",
+    "dbm_to_mw",
+    "mean_rx_power_mw",
+    "path_loss_db",
+]
 
-_C_MPS = 299_792_458.0
+SPEED_OF_LIGHT_MPS = 299_792_458.0
+"""Speed of light in vacuum, m/s."""
 
 
 def dbm_to_mw(power_dbm: float) -> float:
@@ -30,21 +48,43 @@ def db_to_linear(ratio_db: float) -> float:
     return 10.0 ** (ratio_db / 10.0)
 
 
-def path_loss_db(phy: PhyConfig, distances_m: np.ndarray) -> np.ndarray:
+def _log_distance_db(phy: PhyConfig, d: np.ndarray) -> np.ndarray:
+    # ns-3 LogDistancePropagationLossModel.
+    return phy.reference_loss_db + 10.0 * phy.exponent * np.log10(d / phy.reference_distance_m)
+
+
+def _friis_db(phy: PhyConfig, d: np.ndarray) -> np.ndarray:
+    # ns-3 FriisPropagationLossModel.
+    wavelength_m = SPEED_OF_LIGHT_MPS / phy.frequency_hz
+    return 20.0 * np.log10(4.0 * math.pi * d / wavelength_m) + 10.0 * math.log10(phy.system_loss)
+
+
+PATH_LOSSES: dict[str, Callable[[PhyConfig, np.ndarray], np.ndarray]] = {
+    "log_distance": _log_distance_db,
+    "friis": _friis_db,
+}
+"""Path-loss laws by name: ``f(phy, clamped_distances_m) -> loss_db``."""
+
+PATH_LOSS_MODELS: tuple[str, ...] = tuple(PATH_LOSSES)
+"""Names accepted by `PhyConfig.path_loss`."""
+
+
+def path_loss_db(phy: PhyConfig, distances_m: np.ndarray | float) -> np.ndarray:
     """Return the mean path loss in dB for an array of distances.
 
-    Log-distance (ns-3 LogDistancePropagationLossModel):
-    ``L0 + 10 n log10(d / d0)``; Friis (ns-3 FriisPropagationLossModel):
-    ``20 log10(4 pi d / lambda) + 10 log10(system_loss)``. Distances below the
-    reference distance are clamped to it in both models.
+    Log-distance: ``L0 + 10 n log10(d / d0)``; Friis: ``20 log10(4 pi d / lambda) +
+    10 log10(system_loss)``. Distances below the reference distance are clamped to it
+    in both models.
+
+    Args:
+        phy: The physical-layer parameters (law, exponent, frequency...).
+        distances_m: Distances in metres (any shape).
+
+    Returns:
+        Loss in dB, same shape as `distances_m`.
     """
     d = np.maximum(np.asarray(distances_m, dtype=float), phy.reference_distance_m)
-    if phy.path_loss == "log_distance":
-        return phy.reference_loss_db + 10.0 * phy.exponent * np.log10(
-            d / phy.reference_distance_m
-        )
-    wavelength_m = _C_MPS / phy.frequency_hz
-    return 20.0 * np.log10(4.0 * math.pi * d / wavelength_m) + 10.0 * math.log10(phy.system_loss)
+    return PATH_LOSSES[phy.path_loss](phy, d)
 
 
 def mean_rx_power_mw(
@@ -55,6 +95,14 @@ def mean_rx_power_mw(
     Shadowing, if ``shadowing_sigma_db > 0``, is one normal draw per unordered pair
     from `shadow_rng` (upper triangle in row-major order), the same in both
     directions and fixed for the run.
+
+    Args:
+        phy: The physical-layer parameters.
+        distances_m: ``(n, n)`` distance matrix.
+        shadow_rng: Stream of the shadowing draws (untouched without shadowing).
+
+    Returns:
+        A read-only ``(n, n)`` array.
     """
     n = distances_m.shape[0]
     gain_db = -path_loss_db(phy, distances_m)
@@ -65,3 +113,34 @@ def mean_rx_power_mw(
     np.fill_diagonal(power_mw, 0.0)
     power_mw.flags.writeable = False
     return power_mw
+
+
+class Fading:
+    """No fading: a frame's received power is the mean power."""
+
+    def __init__(self, phy: PhyConfig) -> None:
+        self.phy = phy
+
+    def apply(self, power_mw: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Return one frame's received powers from the mean powers `power_mw`."""
+        return power_mw
+
+
+class _Rayleigh(Fading):
+    def apply(self, power_mw: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        # Power gain exponential of mean 1, one draw per receiver.
+        return power_mw * rng.standard_exponential(power_mw.shape[0])
+
+
+class _Nakagami(Fading):
+    def apply(self, power_mw: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        # Power gain Gamma(m, 1/m), one draw per receiver.
+        m = self.phy.nakagami_m
+        return power_mw * rng.gamma(m, 1.0 / m, power_mw.shape[0])
+
+
+FADINGS: dict[str, type[Fading]] = {"none": Fading, "rayleigh": _Rayleigh, "nakagami": _Nakagami}
+"""Fading models by name."""
+
+FADING_MODELS: tuple[str, ...] = tuple(FADINGS)
+"""Names accepted by `PhyConfig.fading`."""

@@ -25,7 +25,9 @@ def test_two_node_arrival_is_sent_plus_airtime_plus_distance_over_c(make_medium)
         medium.radio(0).send("hello", 100)
 
     def receiver():
-        delivery = yield medium.radio(1).inbox.get()
+        radio = medium.radio(1)
+        yield radio.arrival()
+        (delivery,) = radio.take_arrived()
         woke.append((env.now, delivery))
 
     env.process(sender())
@@ -114,7 +116,7 @@ def test_take_arrived_sorts_by_sender_then_time_and_empties_inbox(make_medium):
     arrived = inbox.take_arrived()
     assert [d.payload for d in arrived] == ["a1", "a2", "b1", "c1", "c2"]
     assert [(d.sender, d.receiver) for d in arrived] == [(0, 3), (0, 3), (1, 3), (2, 3), (2, 3)]
-    assert len(inbox.inbox.items) == 0
+    assert len(inbox.inbox) == 0
     assert inbox.take_arrived() == []
 
 

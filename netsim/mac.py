@@ -1,0 +1,263 @@
+"""Medium access before each frame: none, jitter, 802.11 broadcast DCF, 802.15.4 CSMA-CA.
+
+`Mac` runs the access loop and carrier sense; each variant fills in its hooks:
+`Mac._access` (start access for a node's next frame), and optionally `Mac._on_busy`
+and `Mac._on_idle` (what the variant does when the medium turns busy or idle at some
+nodes). When access succeeds the MAC calls the transmitter's ``start`` callback; when
+it gives up (802.15.4), ``give_up``.
+
+Timers are SimPy timeouts tagged with a per-node generation number: starting a new
+timer for a node invalidates its older ones, which then do nothing when they fire.
+
+Variants are registered by name in `MACS`; `MAC_KINDS` is the tuple of names the
+configuration accepts.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    import simpy
+
+    from netsim.config import MacConfig
+
+__all__ = ["MACS", "MAC_KINDS", "Csma802154", "Dcf", "Jitter", "Mac", "NoMac"]
+
+
+class Mac:
+    """Base of the MACs: per-node carrier sense and the timer loop.
+
+    Args:
+        env: The SimPy environment.
+        config: MAC parameters.
+        rngs: One stream per node (jitter, backoff draws).
+        start: Called with a node id when that node may start its frame.
+        give_up: Called with a node id when that node's MAC drops the message.
+
+    Attributes:
+        n_sensed: Per node, number of detectable signals on the air there.
+        idle_since: Per node, time at which the medium last turned idle there.
+    """
+
+    def __init__(
+        self,
+        env: simpy.Environment,
+        config: MacConfig,
+        rngs: Sequence[np.random.Generator],
+        start: Callable[[int], None],
+        give_up: Callable[[int], None],
+    ) -> None:
+        n = len(rngs)
+        self.env = env
+        self.config = config
+        self._rngs = rngs
+        self._start = start
+        self._give_up = give_up
+        self._gen = [0] * n
+        self.n_sensed = np.zeros(n, dtype=np.int32)
+        self.idle_since = np.zeros(n)
+
+    def begin(self, node: int, first_frame: bool) -> None:
+        """Start medium access for `node`'s next frame (`first_frame`: of its message)."""
+        self._access(node, first_frame)
+
+    def sense_on(self, detect: np.ndarray) -> None:
+        """A signal detectable at the nodes of mask `detect` is now on the air."""
+        newly_busy = detect & (self.n_sensed == 0)
+        self.n_sensed[detect] += 1
+        self._on_busy(detect, newly_busy)
+
+    def sense_off(self, detect: np.ndarray) -> None:
+        """The signal detectable at the nodes of mask `detect` has ended."""
+        self.n_sensed[detect] -= 1
+        now_idle = detect & (self.n_sensed == 0)
+        self.idle_since[now_idle] = self.env.now
+        self._on_idle(now_idle)
+
+    # Hooks -----------------------------------------------------------------------
+
+    def _access(self, node: int, first_frame: bool) -> None:
+        raise NotImplementedError
+
+    def _on_busy(self, detect: np.ndarray, newly_busy: np.ndarray) -> None:
+        pass
+
+    def _on_idle(self, now_idle: np.ndarray) -> None:
+        pass
+
+    # Timers ----------------------------------------------------------------------
+
+    def _after(self, delay_s: float, callback: Callable[[int, int], None], node: int) -> None:
+        """Call ``callback(node, gen)`` after `delay_s`; invalidates `node`'s older timers."""
+        self._gen[node] += 1
+        gen = self._gen[node]
+        event = self.env.timeout(delay_s)
+        event.callbacks.append(lambda _event: callback(node, gen))
+
+    def _granted(self, node: int, gen: int) -> None:
+        if self._gen[node] == gen:
+            self._start(node)
+
+
+class NoMac(Mac):
+    """Send at once.
+
+    A zero-delay timer all the same, so a frame never starts inside another frame's
+    end handler (all ends at an instant are processed before any start).
+    """
+
+    def _access(self, node: int, first_frame: bool) -> None:
+        self._after(0.0, self._granted, node)
+
+
+class Jitter(Mac):
+    """Uniform delay in ``[0, jitter_s]`` before a message's first frame."""
+
+    def _access(self, node: int, first_frame: bool) -> None:
+        delay = 0.0
+        if first_frame:
+            delay = float(self._rngs[node].random()) * self.config.jitter_s
+        self._after(delay, self._granted, node)
+
+
+class Dcf(Mac):
+    """802.11 broadcast DCF: DIFS idle, then ``U{0..cw_min}`` idle slots.
+
+    The slot counter is frozen while the medium is busy and resumed after a new
+    DIFS of idle medium; no ACK, no retry, no EIFS, and the window never doubles.
+    """
+
+    def __init__(
+        self,
+        env: simpy.Environment,
+        config: MacConfig,
+        rngs: Sequence[np.random.Generator],
+        start: Callable[[int], None],
+        give_up: Callable[[int], None],
+    ) -> None:
+        super().__init__(env, config, rngs, start, give_up)
+        n = len(rngs)
+        self._backoff_left = [0] * n
+        self._access_start = [0.0] * n
+        self._counting = np.zeros(n, dtype=bool)
+        self._waiting = np.zeros(n, dtype=bool)  # access frozen, waits for idle
+
+    def _access(self, node: int, first_frame: bool) -> None:
+        self._backoff_left[node] = int(self._rngs[node].integers(0, self.config.cw_min + 1))
+        if self.n_sensed[node] == 0:
+            now = self.env.now
+            self._count(node, max(now, self.idle_since[node] + self.config.difs_s))
+        else:
+            self._waiting[node] = True
+
+    def _count(self, node: int, start_s: float) -> None:
+        """Count the remaining backoff slots from `start_s` (medium idle)."""
+        self._access_start[node] = start_s
+        self._counting[node] = True
+        self._waiting[node] = False
+        delay = start_s + self._backoff_left[node] * self.config.slot_s - self.env.now
+        self._after(delay, self._done, node)
+
+    def _done(self, node: int, gen: int) -> None:
+        if self._gen[node] == gen:
+            self._counting[node] = False
+            self._start(node)
+
+    def _on_busy(self, detect: np.ndarray, newly_busy: np.ndarray) -> None:
+        freeze = newly_busy & self._counting
+        if not freeze.any():
+            return
+        now = self.env.now
+        slot = self.config.slot_s
+        for b in np.flatnonzero(freeze).tolist():
+            if now > self._access_start[b]:
+                # Slots that ended idle (a boundary exactly at `now` counts: the
+                # busy signal is sensed after decisions due at this instant).
+                elapsed = math.floor((now - self._access_start[b]) / slot + 1e-6)
+                self._backoff_left[b] = max(self._backoff_left[b] - elapsed, 0)
+            self._gen[b] += 1
+            self._counting[b] = False
+            self._waiting[b] = True
+
+    def _on_idle(self, now_idle: np.ndarray) -> None:
+        resume = now_idle & self._waiting
+        if resume.any():
+            start = self.env.now + self.config.difs_s
+            for b in np.flatnonzero(resume).tolist():
+                self._count(b, start)
+
+
+class Csma802154(Mac):
+    """IEEE 802.15.4 unslotted CSMA-CA.
+
+    Wait ``U{0..2^BE - 1}`` backoff periods, then a CCA of ``cca_s``: busy if a
+    detectable signal is on the air at any time in the window. Clear: transmit after
+    the turnaround. Busy: ``NB += 1``, ``BE = min(BE + 1, max_be)``, and with
+    ``NB > max_backoffs`` the message is dropped.
+    """
+
+    def __init__(
+        self,
+        env: simpy.Environment,
+        config: MacConfig,
+        rngs: Sequence[np.random.Generator],
+        start: Callable[[int], None],
+        give_up: Callable[[int], None],
+    ) -> None:
+        super().__init__(env, config, rngs, start, give_up)
+        n = len(rngs)
+        self._nb = [0] * n
+        self._be = [0] * n
+        self._in_cca = np.zeros(n, dtype=bool)
+        self._cca_busy = np.zeros(n, dtype=bool)
+
+    def _access(self, node: int, first_frame: bool) -> None:
+        self._nb[node] = 0
+        self._be[node] = self.config.min_be
+        self._delay(node)
+
+    def _delay(self, node: int) -> None:
+        periods = int(self._rngs[node].integers(0, 1 << self._be[node]))
+        self._after(periods * self.config.backoff_unit_s, self._cca, node)
+
+    def _cca(self, node: int, gen: int) -> None:
+        if self._gen[node] != gen:
+            return
+        self._in_cca[node] = True
+        self._cca_busy[node] = self.n_sensed[node] > 0
+        self._after(self.config.cca_s, self._cca_end, node)
+
+    def _cca_end(self, node: int, gen: int) -> None:
+        if self._gen[node] != gen:
+            return
+        self._in_cca[node] = False
+        if not self._cca_busy[node]:
+            self._after(self.config.turnaround_s, self._granted, node)
+            return
+        self._nb[node] += 1
+        self._be[node] = min(self._be[node] + 1, self.config.max_be)
+        if self._nb[node] > self.config.max_backoffs:
+            # NB > macMaxCSMABackoffs: channel access failure.
+            self._give_up(node)
+        else:
+            self._delay(node)
+
+    def _on_busy(self, detect: np.ndarray, newly_busy: np.ndarray) -> None:
+        self._cca_busy |= detect & self._in_cca
+
+
+MACS: dict[str, type[Mac]] = {
+    "none": NoMac,
+    "jitter": Jitter,
+    "csma": Dcf,
+    "csma_802154": Csma802154,
+}
+"""MAC variants by name."""
+
+MAC_KINDS: tuple[str, ...] = tuple(MACS)
+"""Names accepted by `MacConfig.kind`."""

@@ -1,0 +1,288 @@
+"""The two ways a message goes on the air, one chosen per medium.
+
+- `DirectTransmitter` (default level: ideal reception, no MAC, no fragmentation): a
+  frame starts at once and reaches each in-range receiver that the loss model keeps
+  at ``now + (airtime + distance / c)``; one event per frame.
+- `ContentionTransmitter` (every other level): a one-message queue per node, medium
+  access through a `netsim.mac.Mac`, frames that occupy the channel and a
+  `netsim.reception.Reception` model deciding each frame's outcome at every node.
+
+Both count into a `netsim.radio.Meter` and hand finished deliveries to the medium's
+``deliver`` callback through one timeout per message.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+import simpy
+from simpy.core import URGENT
+
+from netsim.mac import MACS
+from netsim.radio import check_size, make_deliveries
+from netsim.reception import Frame
+
+if TYPE_CHECKING:
+    from netsim.config import ChannelConfig
+    from netsim.loss import LossModel
+    from netsim.radio import Meter
+    from netsim.reception import Reception
+    from netsim.topology import Topology
+
+__all__ = ["ContentionTransmitter", "DirectTransmitter"]
+
+Deliver = Callable[[simpy.Event], None]
+
+
+class DirectTransmitter:
+    """Default level: no MAC, no collision, no half-duplex; sends never queue."""
+
+    def __init__(
+        self,
+        env: simpy.Environment,
+        config: ChannelConfig,
+        topology: Topology,
+        loss: LossModel,
+        meter: Meter,
+        deliver: Deliver,
+    ) -> None:
+        self.env = env
+        self.config = config
+        self._topology = topology
+        self._loss = loss
+        self._meter = meter
+        self._deliver = deliver
+        self._tx_end_s = [0.0] * topology.n_nodes
+
+    def send(self, sender: int, payload: object, size_bytes: int) -> None:
+        """Put one frame of `sender` on the air now."""
+        size = check_size(size_bytes)
+        now = self.env.now
+        frame_size = size + self.config.header_bytes
+        airtime = self.config.frame_airtime_s(frame_size)
+        counters = self._meter.counters
+        counters.transmissions += 1
+        self._meter.frame(now, frame_size, airtime)
+        if now + airtime > self._tx_end_s[sender]:
+            self._tx_end_s[sender] = now + airtime
+        topology = self._topology
+        counters.drops_range += topology.out_of_range[sender]
+
+        # Drawn before the early return below: a frame consumes its fixed-length
+        # draws even when the sender has no neighbour, so frame m of this sender
+        # always sees draw m.
+        neighbours = topology.neighbours[sender]
+        receivers = self._loss.surviving(sender, neighbours)
+        counters.drops_loss += neighbours.size - receivers.size
+        if receivers.size == 0:
+            return
+
+        # airtime + delay is summed first so that, for the farthest receiver,
+        # arrival_s equals the event time SimPy computes (now + delay) bit for bit.
+        delays_s = topology.distances_m[sender, receivers] / self.config.propagation_speed_mps
+        arrivals = (now + (airtime + delays_s)).tolist()
+        deliveries = make_deliveries(sender, receivers.tolist(), payload, size, now, arrivals)
+        # One event per frame, at the end of the frame at its farthest neighbour.
+        # Nearer receivers get their frame in the same instant; their Delivery still
+        # carries its own exact arrival_s (the gap is at most range_m / c).
+        frame_end = self.env.timeout(airtime + topology.max_delay_s[sender], value=deliveries)
+        frame_end.callbacks.append(self._deliver)
+
+    def when_idle(self, node: int) -> simpy.Event:
+        """Return a timeout to the end of `node`'s last frame (now if none is on the air)."""
+        return self.env.timeout(max(0.0, self._tx_end_s[node] - self.env.now))
+
+
+class _Message:
+    """A message in a radio's queue: its frames and, once on the air, its outcome."""
+
+    __slots__ = ("frames", "next_frame", "ok", "payload", "reason", "sent_s", "size_bytes")
+
+    def __init__(self, payload: object, size_bytes: int, frames: list[int]) -> None:
+        self.payload = payload
+        self.size_bytes = size_bytes
+        self.frames = frames
+        self.next_frame = 0  # index of the next frame to transmit; > 0 = started
+        self.sent_s = 0.0
+        self.ok: np.ndarray | None = None  # receivers that have every frame so far
+        self.reason: np.ndarray | None = None  # first failure reason per receiver
+
+
+class _Queue:
+    """Per-radio queue state."""
+
+    __slots__ = ("head", "idle_waiters", "in_tx", "waiting")
+
+    def __init__(self) -> None:
+        self.head: _Message | None = None  # message being worked on
+        self.waiting: _Message | None = None  # one-message queue behind a started head
+        self.in_tx = False
+        self.idle_waiters: list[simpy.Event] = []
+
+
+class ContentionTransmitter:
+    """Queue, MAC, frames on the air and message outcomes for the contention levels.
+
+    Per-node state is held in numpy arrays (in the MAC and the reception model) so
+    that a frame start or end updates every node with a handful of vector operations;
+    Python loops run only over nodes with a MAC access in progress or over a
+    message's actual receivers.
+
+    Args:
+        env: The SimPy environment.
+        config: Channel parameters.
+        topology: Positions, distances and neighbours.
+        reception: The reception model.
+        loss: The loss model.
+        mac_rngs: One MAC stream per node.
+        meter: Where frames and drops are counted.
+        deliver: Callback of the timeout that carries a message's deliveries.
+    """
+
+    def __init__(
+        self,
+        env: simpy.Environment,
+        config: ChannelConfig,
+        topology: Topology,
+        reception: Reception,
+        loss: LossModel,
+        mac_rngs: Sequence[np.random.Generator],
+        meter: Meter,
+        deliver: Deliver,
+    ) -> None:
+        n = topology.n_nodes
+        self.env = env
+        self.config = config
+        self._topology = topology
+        self._reception = reception
+        self._loss = loss
+        self._meter = meter
+        self._deliver = deliver
+        self._mac = MACS[config.mac.kind](env, config.mac, mac_rngs, self._start_frame, self._give_up)
+        self._queues = [_Queue() for _ in range(n)]
+        self._not_self = ~np.eye(n, dtype=bool)
+
+    # Queue -----------------------------------------------------------------------
+
+    def send(self, node: int, payload: object, size_bytes: int) -> None:
+        """Queue a message of `node` (replacing one not yet on the air)."""
+        size = check_size(size_bytes)
+        message = _Message(payload, size, self.config.fragment_sizes(size))
+        st = self._queues[node]
+        counters = self._meter.counters
+        if st.head is None:
+            st.head = message
+            self._mac.begin(node, True)
+        elif st.head.next_frame == 0 and not st.in_tx:
+            # Not on the air yet: the newer message replaces it; the MAC access
+            # already under way (backoff, CCA) carries on for the new one.
+            counters.drops_superseded += 1
+            st.head = message
+        else:
+            if st.waiting is not None:
+                counters.drops_superseded += 1
+            st.waiting = message
+
+    def when_idle(self, node: int) -> simpy.Event:
+        """Return an event that fires once `node` has nothing queued or on the air."""
+        st = self._queues[node]
+        event = self.env.event()
+        if st.head is None and not st.in_tx:
+            event.succeed()
+        else:
+            st.idle_waiters.append(event)
+        return event
+
+    def _next_message(self, node: int) -> None:
+        st = self._queues[node]
+        st.head = st.waiting
+        st.waiting = None
+        if st.head is not None:
+            self._mac.begin(node, True)
+        elif st.idle_waiters:
+            waiters, st.idle_waiters = st.idle_waiters, []
+            for event in waiters:
+                event.succeed()
+
+    def _give_up(self, node: int) -> None:
+        self._meter.counters.drops_mac_give_up += 1
+        self._next_message(node)
+
+    # Frames ----------------------------------------------------------------------
+
+    def _start_frame(self, a: int) -> None:
+        env = self.env
+        now = env.now
+        st = self._queues[a]
+        message = st.head
+        assert message is not None
+        size = message.frames[message.next_frame]
+        if message.next_frame == 0:
+            message.sent_s = now
+            self._meter.counters.transmissions += 1
+        message.next_frame += 1
+        st.in_tx = True
+        airtime = self.config.frame_airtime_s(size)
+        self._meter.frame(now, size, airtime)
+
+        frame = Frame(a, message, self._loss.kept(a))
+        self._reception.start(frame)
+
+        sense = env.timeout(0.0)
+        sense.callbacks.append(lambda _event: self._sense_on(frame))
+        end = simpy.Event(env)
+        # Frame ends are URGENT: at any instant every ending frame is processed
+        # before any frame starts or MAC decision is taken (intervals are half-open).
+        end._ok = True
+        end._value = None
+        env.schedule(end, URGENT, airtime)
+        end.callbacks.append(lambda _event: self._end_frame(frame))
+
+    def _sense_on(self, frame: Frame) -> None:
+        if frame.ended:
+            return
+        frame.sensed = True
+        self._mac.sense_on(frame.detect)
+
+    def _end_frame(self, frame: Frame) -> None:
+        frame.ended = True
+        a = frame.sender
+        ok = self._reception.end(frame)
+        status = frame.status
+        self._loss.drop(frame.kept, ok, status)
+        if frame.sensed:
+            self._mac.sense_off(frame.detect)
+
+        message: _Message = frame.message  # type: ignore[assignment]
+        if message.ok is None:
+            message.ok = ok
+            message.reason = status
+        else:
+            assert message.reason is not None
+            newly = message.ok & ~ok
+            message.reason[newly] = status[newly]
+            message.ok &= ok
+        st = self._queues[a]
+        st.in_tx = False
+        if message.next_frame < len(message.frames):
+            self._mac.begin(a, False)
+            return
+        self._finish_message(a, message)
+        self._next_message(a)
+
+    def _finish_message(self, a: int, message: _Message) -> None:
+        assert message.ok is not None and message.reason is not None
+        self._meter.drops(message.reason[self._not_self[a]])
+        receivers = np.flatnonzero(message.ok)
+        if receivers.size == 0:
+            return
+        now = self.env.now
+        delays_s = self._topology.distances_m[a, receivers] / self.config.propagation_speed_mps
+        arrivals = [now + d for d in delays_s.tolist()]
+        deliveries = make_deliveries(
+            a, receivers.tolist(), message.payload, message.size_bytes, message.sent_s, arrivals
+        )
+        done = self.env.timeout(float(delays_s.max()), value=deliveries)
+        done.callbacks.append(self._deliver)
