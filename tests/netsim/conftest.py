@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import simpy
 
-from netsim import ChannelConfig, LossConfig, Medium
+from netsim import ChannelConfig, LossConfig, Medium, channel_config_from_mapping
 
 
 def build_medium(positions_m, *, seed=0, loss=None, **channel):
@@ -15,9 +15,24 @@ def build_medium(positions_m, *, seed=0, loss=None, **channel):
     return env, medium
 
 
+def build_medium_from_mapping(mapping, positions, seed=0):
+    """Return (env, medium) for a scenario-style channel mapping."""
+    env = simpy.Environment()
+    medium = Medium(
+        env, channel_config_from_mapping(mapping), np.asarray(positions, float),
+        np.random.default_rng(seed),
+    )
+    return env, medium
+
+
 @pytest.fixture
 def make_medium():
     return build_medium
+
+
+@pytest.fixture
+def medium_for():
+    return build_medium_from_mapping
 
 
 @pytest.fixture

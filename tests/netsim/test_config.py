@@ -1,8 +1,10 @@
+"""Configuration dataclasses and channel_config_from_mapping: values, keys, errors."""
+
 import math
 
 import pytest
 
-from netsim import ChannelConfig, LossConfig
+from netsim import ChannelConfig, ChannelConfigError, LossConfig, channel_config_from_mapping
 
 
 @pytest.mark.parametrize("p", [-0.1, 1.0, 1.5, math.nan])
@@ -79,3 +81,45 @@ def test_mean_loss_per_model():
     )
     # pi_b = 0.1 / 0.4 = 0.25
     assert ge.mean_loss() == pytest.approx(0.25 * 0.8 + 0.75 * 0.02)
+
+
+@pytest.mark.parametrize(
+    ("mapping", "key"),
+    [
+        ({"range_m": 10, "interference_range_m": 5}, "channel.interference_range_m=5"),
+        ({"range_m": 10, "detection_range_m": 5}, "channel.detection_range_m=5"),
+        ({"bitrate_bps": 0}, "channel.bitrate_bps=0"),
+        ({"bitrate_bps": -1}, "channel.bitrate_bps=-1"),
+        ({"phy": {"bandwidth_hz": 0}}, "channel.phy.bandwidth_hz=0"),
+        ({"phy": {"sensitivity_dbm": "low"}}, "channel.phy.sensitivity_dbm='low'"),
+        ({"phy": {"sensitivity_dbm": math.nan}}, "channel.phy.sensitivity_dbm=nan"),
+        ({"phy": {"path_loss": "two_ray"}}, "channel.phy.path_loss='two_ray'"),
+        ({"phy": {"fading": "rician"}}, "channel.phy.fading='rician'"),
+        ({"mac": {"kind": "tdma"}}, "channel.mac.kind='tdma'"),
+        ({"mac": {"cw_min": -1}}, "channel.mac.cw_min=-1"),
+        ({"mac": {"min_be": 5, "max_be": 3}}, "channel.mac.max_be=3"),
+        ({"reception": "perfect"}, "channel.reception='perfect'"),
+        ({"preset": "bluetooth"}, "channel.preset='bluetooth'"),
+        ({"header_bytes": 10, "max_frame_bytes": 10}, "channel.max_frame_bytes=10"),
+        ({"loss": {"model": "bernoulli", "p": 1.5}}, "channel.loss.p=1.5"),
+        ({"rnage_m": 10}, "channel.rnage_m is not a known key"),
+        ({"mac": {"cwmin": 3}}, "channel.mac.cwmin is not a known key"),
+    ],
+)
+def test_bad_setting_names_the_dotted_key(mapping, key):
+    with pytest.raises(ChannelConfigError) as info:
+        channel_config_from_mapping({"channel": mapping})
+    assert str(info.value).startswith(key), str(info.value)
+    assert isinstance(info.value, ValueError)
+
+
+def test_unknown_key_lists_allowed_keys():
+    with pytest.raises(ChannelConfigError, match="allowed: .*cw_min"):
+        channel_config_from_mapping({"mac": {"cwmin": 3}})
+
+
+def test_empty_mapping_is_the_default_level():
+    cfg = channel_config_from_mapping({})
+    assert cfg.is_default_level()
+    assert cfg.loss == LossConfig()
+    assert cfg.effective_detection_range_m == cfg.effective_interference_range_m == 10.0

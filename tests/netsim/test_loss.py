@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from netsim import LossConfig
+from netsim.loss import LOSSES
 
 SIGMAS = 4.0
 
@@ -194,3 +195,40 @@ def test_out_of_range_links_do_not_advance_or_count_as_loss(make_medium):
     assert counts["drops_range"] == 200
     assert counts["drops_loss"] + counts["receptions"] == 200
     assert medium.radio(2).take_arrived() == []
+
+
+def test_no_loss_draws_nothing_and_keeps_every_receiver():
+    rngs = [np.random.default_rng(k) for k in range(3)]
+    states = [r.bit_generator.state for r in rngs]
+    neighbours = [np.array([1, 2]), np.array([0]), np.array([0])]
+    model = LOSSES["none"](LossConfig(), rngs, np.random.default_rng(9), neighbours)
+    assert model.surviving(0, neighbours[0]) is neighbours[0]
+    assert model.kept(1).all()
+    ok, status = np.array([True, False, True]), np.zeros(3, dtype=np.int8)
+    model.drop(model.kept(0), ok, status)
+    assert ok.tolist() == [True, False, True] and status.tolist() == [0, 0, 0]
+    assert [r.bit_generator.state for r in rngs] == states
+
+
+@pytest.mark.parametrize(
+    "loss",
+    [
+        LossConfig(model="bernoulli", p=0.3),
+        LossConfig(model="gilbert_elliott", p_good_to_bad=0.3, p_bad_to_good=0.4, loss_good=0.1),
+    ],
+)
+def test_surviving_is_kept_restricted_to_the_receivers(loss):
+    # One draw sequence, two views: the default level asks for surviving
+    # receivers, the contention levels for the kept mask over all nodes.
+    n = 5
+    neighbours = [np.array([b for b in range(n) if b != a]) for a in range(n)]
+
+    def model():
+        rngs = np.random.default_rng(4).spawn(n + 1)
+        return LOSSES[loss.model](loss, rngs[:n], rngs[n], neighbours)
+
+    by_mask, by_list = model(), model()
+    for frame in range(50):
+        a = frame % n
+        kept = by_mask.kept(a)
+        assert by_list.surviving(a, neighbours[a]).tolist() == neighbours[a][kept[neighbours[a]]].tolist()
