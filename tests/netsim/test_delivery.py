@@ -45,7 +45,7 @@ def test_two_node_arrival_is_sent_plus_airtime_plus_distance_over_c(make_medium)
     )
     assert delivery.sent_s == 1.0
     counts = medium.counts()
-    # The six original keys keep their values; newer keys are checked elsewhere.
+    # The first six keys; the others are checked elsewhere.
     assert {k: counts[k] for k in list(counts)[:6]} == {
         "transmissions": 1,
         "bytes_sent": 100,
