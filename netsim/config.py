@@ -43,6 +43,7 @@ __all__ = [
     "channel_config_from_mapping",
 ]
 
+
 @dataclass(frozen=True)
 class LossConfig:
     """Per-link packet-loss model, applied to every in-range receiver of a frame.
@@ -156,9 +157,7 @@ class MacConfig:
         check_int("min_be", self.min_be, 0, 30)
         check_int("max_be", self.max_be, 0, 30)
         if self.max_be < self.min_be:
-            raise ChannelConfigError(
-                f"max_be={self.max_be!r} must be >= min_be={self.min_be!r}"
-            )
+            raise ChannelConfigError(f"max_be={self.max_be!r} must be >= min_be={self.min_be!r}")
         check_int("max_backoffs", self.max_backoffs, 0, 1000)
         check_range("cca_s", self.cca_s, 0.0, math.inf, high_open=True)
         check_range("turnaround_s", self.turnaround_s, 0.0, math.inf, high_open=True)
@@ -235,23 +234,17 @@ class PhyConfig:
             low_open=True,
             high_open=True,
         )
-        check_range(
-            "frequency_hz", self.frequency_hz, 0.0, math.inf, low_open=True, high_open=True
-        )
+        check_range("frequency_hz", self.frequency_hz, 0.0, math.inf, low_open=True, high_open=True)
         check_range("system_loss", self.system_loss, 1.0, math.inf, high_open=True)
         check_range("noise_figure_db", self.noise_figure_db, 0.0, math.inf, high_open=True)
-        check_range(
-            "bandwidth_hz", self.bandwidth_hz, 0.0, math.inf, low_open=True, high_open=True
-        )
+        check_range("bandwidth_hz", self.bandwidth_hz, 0.0, math.inf, low_open=True, high_open=True)
         check_finite("sensitivity_dbm", self.sensitivity_dbm)
         if self.preamble_detection_dbm is not None:
             check_finite("preamble_detection_dbm", self.preamble_detection_dbm)
         check_finite("preamble_detection_snr_db", self.preamble_detection_snr_db)
         check_finite("cca_threshold_dbm", self.cca_threshold_dbm)
         check_finite("sinr_threshold_db", self.sinr_threshold_db)
-        check_range(
-            "shadowing_sigma_db", self.shadowing_sigma_db, 0.0, math.inf, high_open=True
-        )
+        check_range("shadowing_sigma_db", self.shadowing_sigma_db, 0.0, math.inf, high_open=True)
         check_choice("fading", self.fading, FADING_MODELS, "fading model")
         check_range("nakagami_m", self.nakagami_m, 0.5, math.inf, high_open=True)
 
@@ -375,7 +368,9 @@ class ChannelConfig:
         At this level the medium uses its contention-free transmitter and draws
         nothing beyond the loss model's per-sender streams.
         """
-        return self.reception == "ideal" and self.mac.kind == "none" and self.max_frame_bytes is None
+        return (
+            self.reception == "ideal" and self.mac.kind == "none" and self.max_frame_bytes is None
+        )
 
     def frame_airtime_s(self, frame_bytes: int) -> float:
         """Return the airtime of one frame of `frame_bytes` bytes (header included).
@@ -385,7 +380,9 @@ class ChannelConfig:
         """
         if self.symbol_s > 0.0:
             bits_per_symbol = self.bitrate_bps * self.symbol_s
-            n_symbols = math.ceil((self.phy_overhead_bits + 8 * frame_bytes) / bits_per_symbol - 1e-9)
+            n_symbols = math.ceil(
+                (self.phy_overhead_bits + 8 * frame_bytes) / bits_per_symbol - 1e-9
+            )
             return self.preamble_s + n_symbols * self.symbol_s
         if self.phy_overhead_bits:
             return self.preamble_s + (self.phy_overhead_bits + 8.0 * frame_bytes) / self.bitrate_bps
@@ -404,7 +401,6 @@ class ChannelConfig:
         if rest:
             sizes.append(rest + header)
         return sizes
-
 
 
 _SECTIONS: dict[str, type] = {"loss": LossConfig, "mac": MacConfig, "phy": PhyConfig}

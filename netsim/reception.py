@@ -88,6 +88,11 @@ class Reception:
     Attributes:
         in_range: ``(n, n)`` mask, False on the diagonal: pairs that can receive
             each other's frames.
+        transmitting: Per node, whether it has a frame on the air.
+
+    Subclasses fill in ``_links`` (which pairs are in range; called once by this
+    constructor), `start` and `end`. This base class is the ideal model: within
+    ``range_m`` every frame is received, carrier sense within the detection range.
     """
 
     def __init__(
@@ -281,21 +286,6 @@ class SinrReception(_LockingReception):
     above the CCA threshold is on the air.
     """
 
-    def _links(
-        self,
-        config: ChannelConfig,
-        distances_m: np.ndarray,
-        streams: Sequence[np.random.Generator] | None,
-    ) -> np.ndarray:
-        assert streams is not None  # sinr is never the default level
-        n = distances_m.shape[0]
-        phy = config.phy
-        self.power_mw = mean_rx_power_mw(phy, distances_m, streams[2 * n])
-        self.thresholds = SinrThresholds.from_phy(phy)
-        self._fade_rngs = streams[n : 2 * n]
-        self._fading = FADINGS[phy.fading](phy)
-        return self.thresholds.in_range(self.power_mw)
-
     def __init__(
         self,
         config: ChannelConfig,
@@ -311,6 +301,22 @@ class SinrReception(_LockingReception):
         self.lock_sig = np.zeros(n)
         self.lock_min_sinr = np.zeros(n)
         self._on_air: dict[Frame, None] = {}
+
+    def _links(
+        self,
+        config: ChannelConfig,
+        distances_m: np.ndarray,
+        streams: Sequence[np.random.Generator] | None,
+    ) -> np.ndarray:
+        # Called by Reception.__init__: power and thresholds decide who is in range.
+        assert streams is not None  # sinr is never the default level
+        n = distances_m.shape[0]
+        phy = config.phy
+        self.power_mw = mean_rx_power_mw(phy, distances_m, streams[2 * n])
+        self.thresholds = SinrThresholds.from_phy(phy)
+        self._fade_rngs = streams[n : 2 * n]
+        self._fading = FADINGS[phy.fading](phy)
+        return self.thresholds.in_range(self.power_mw)
 
     def _start(self, a: int, frame: Frame) -> None:
         th = self.thresholds

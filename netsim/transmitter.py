@@ -160,7 +160,9 @@ class ContentionTransmitter:
         self._loss = loss
         self._meter = meter
         self._deliver = deliver
-        self._mac = MACS[config.mac.kind](env, config.mac, mac_rngs, self._start_frame, self._give_up)
+        self._mac = MACS[config.mac.kind](
+            env, config.mac, mac_rngs, self._start_frame, self._give_up
+        )
         self._queues = [_Queue() for _ in range(n)]
         self._not_self = ~np.eye(n, dtype=bool)
 
