@@ -299,11 +299,11 @@ def async_agent(
         wake.append(monitor.done)
         arrival = wake[0]
         fired = yield simpy.AnyOf(env, wake)
-        # Known loss, kept so that async results stay as pinned: when another event
-        # wakes this process in the instant between an arrival and its event being
-        # processed, the earliest waiting delivery is discarded unread (the Store-based
-        # wait this loop used did so). Deleting these lines fixes it and changes async
-        # results; the golden files must then be regenerated.
+        # Known loss, reproduced so that async results stay as the golden files pin
+        # them: when another event wakes this process in the same instant after a
+        # delivery arrived but before its arrival event was processed, the earliest
+        # waiting delivery is discarded unread. Deleting the `dropped` lines fixes
+        # this; async results then change and the golden files must be regenerated.
         dropped = radio.inbox[0] if arrival.triggered and arrival not in fired else None
         if monitor.done.triggered:
             return
