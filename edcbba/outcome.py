@@ -19,7 +19,7 @@ from edcbba.core.score import TimeDiscountedReward, World
 from edcbba.core.state import AgentState, TeamState
 from edcbba.messages import MessageSizes
 from edcbba.protocols import Protocol
-from netsim import Radio
+from netsim import Port
 
 __all__ = ["Outcome", "RoundLog", "RunContext", "RunLog", "Sent", "Termination"]
 
@@ -62,7 +62,7 @@ class RunContext:
 
     env: simpy.Environment
     team: TeamState
-    radios: Sequence[Radio]
+    radios: Sequence[Port]
     score: TimeDiscountedReward
     protocol: Protocol
     bundle_size: int
