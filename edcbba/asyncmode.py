@@ -151,7 +151,6 @@ class _AsyncAgent:
         self.last_sent_s = -math.inf
         self.pending = Send.NOTHING
         self.last_bids, self.last_winners = self.bids.copy(), self.winners.copy()
-        self.dropped = None
 
     def rebuild(self) -> None:
         """Release what it was outbid on, rebuild its bundle, stamp what it changed."""
@@ -196,8 +195,6 @@ class _AsyncAgent:
         """Apply everything that arrived, in sender order; what the agent now observes."""
         rebroadcast = saw_stale = mismatch = matched = False
         for delivery in self.radio.take_arrived():
-            if delivery is self.dropped:
-                continue
             message = delivery.payload
             if isinstance(message, AsyncDigest):
                 same = message.digest == state_digest(self.bids, self.winners)
@@ -249,15 +246,9 @@ class _AsyncAgent:
                 self.send(self.pending)
                 self.pending = Send.NOTHING
             wake = self.wake_events(ready_s)
-            fired = yield simpy.AnyOf(self.env, wake)
-            arrival = wake[0]
-            # Known loss, reproduced so that async results stay as the golden files pin
-            # them: when another event wakes this process in the same instant after a
-            # delivery arrived but before its arrival event was processed, the earliest
-            # waiting delivery is discarded unread.
-            self.dropped = (
-                self.radio.inbox[0] if arrival.triggered and arrival not in fired else None
-            )
+            # Whatever woke it, everything that arrived stays in the inbox until the
+            # next take_arrived: a wake-up never consumes a delivery.
+            yield simpy.AnyOf(self.env, wake)
             if self.monitor.done.triggered:
                 return
 

@@ -48,3 +48,44 @@ def test_an_agent_vouches_for_its_own_bids_when_it_sends():
     assert sent.tolist() == [9.0, 1.0, 9.0, 3.0]
     # Its table keeps the bid times.
     assert times.tolist() == [0.5, 1.0, 2.0, 3.0]
+
+
+@pytest.mark.parametrize("protocol", ["cbba", "ed-cbba-stale"])
+def test_a_delivery_that_arrives_as_another_event_wakes_the_agent_is_not_lost(
+    monkeypatch, protocol
+):
+    """Every delivery put into an inbox is applied by its agent, or still there at the end.
+
+    A wake-up by a timer in the same instant as an arrival once consumed that delivery
+    unread (dozens of them in the first async-loss runs at p = 0.1).
+    """
+    from pathlib import Path
+
+    from edcbba import asyncmode
+    from edcbba.experiment import expand
+    from edcbba.scenario import load_scenario
+    from edcbba.simulate import simulate
+
+    applied, radios = [0], {}
+    apply, handle = asyncmode.acbba_apply, asyncmode._AsyncAgent.handle_arrived
+
+    def counting_apply(*args):
+        applied[0] += 1
+        return apply(*args)
+
+    def noting_radio(self, changed):
+        radios[self.index] = self.radio
+        return handle(self, changed)
+
+    monkeypatch.setattr(asyncmode, "acbba_apply", counting_apply)
+    monkeypatch.setattr(asyncmode._AsyncAgent, "handle_arrived", noting_radio)
+    sc, _ = load_scenario(Path(__file__).parents[2] / "scenarios" / "async-loss.yaml")
+    spec = next(
+        s for s in expand(sc)
+        if dict(s.swept) == {"channel.loss.p": 0.1, "algorithm.protocol": protocol}
+    )  # fmt: skip
+    outcome = simulate(spec)
+    left = sum(len(radio.inbox) for radio in radios.values())
+    assert outcome.channel["receptions"] > 1000
+    # No digests in these protocols: every delivery is a full message to apply.
+    assert applied[0] + left == outcome.channel["receptions"]
