@@ -4,27 +4,35 @@ Layout of ``DIR``::
 
     scenario.yaml        the scenario as given
     manifest.json        package version, seed, the resolved scenario, run counts, times
-    parts/               one group of files per finished chunk of runs
+    parts/               one group of files per finished chunk of runs, its manifest last
+    quarantine/          parts found damaged or unfinished on resume (never deleted)
     runs.parquet         consolidated tables (identifiers, parameters, measures)
     assignments.parquet
     worlds.parquet
     rounds.parquet
 
 Every file is written under a temporary name and renamed into place, so a reader (or a
-resumed batch) never sees half a file. A chunk's ``runs`` part is written last: a run
-counts as stored once its row is in a runs part, and the other parts of a chunk that
-died before that are ignored. Running the same scenario into the same folder skips the
-run ids already stored; a run that failed is tried again. A different scenario is
-refused unless forced, in which case the old contents are moved aside, not deleted.
+resumed batch) never sees half a file; files get the mode the umask gives (not
+``mkstemp``'s 0600). A chunk's manifest is written last and lists its parts with their
+sizes and hashes: a run counts as stored once its chunk's manifest is there and every
+part it lists checks (:mod:`edcbba.store_check`). A resume checks every chunk first and
+moves the damaged ones to ``quarantine/``, so their runs are run again; the consolidated
+tables hold every stored run exactly once. Running the same scenario into the same
+folder skips the run ids already stored; a run that failed is tried again. A different
+scenario is refused unless forced, in which case the old contents are moved aside, not
+deleted.
 """
 
 from __future__ import annotations
 
+import functools
+import io
 import json
 import os
 import platform
 import shutil
 import tempfile
+import threading
 import uuid
 from collections.abc import Sequence
 from datetime import UTC, datetime
@@ -37,6 +45,7 @@ import pandas as pd
 from edcbba.run import RunResult, RunSpec
 from edcbba.scenario import Scenario
 from edcbba.schema import ERROR_COLUMNS, RUN_DTYPES, TABLE_COLUMNS, table_columns
+from edcbba.store_check import TABLES, Chunk, Verified, chunk_manifest, part_entry, verify
 
 #: Column names of the fixed-column tables.
 COLUMNS = {name: table_columns(name) for name in TABLE_COLUMNS}
@@ -67,11 +76,53 @@ def package_version() -> str:
         return "unknown"
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that no reader ever sees a partial file."""
+def _read_umask() -> int:
+    """The process's umask, read without changing it where the kernel tells it."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    with _UMASK_LOCK:  # set and restore at once, so no other thread sees a 0 umask
+        mask = os.umask(0o022)
+        os.umask(mask)
+    return mask
+
+
+_UMASK_LOCK = threading.Lock()
+
+
+@functools.cache
+def file_mode() -> int:
+    """The mode a new file gets under this process's umask (read once)."""
+    return 0o666 & ~_read_umask()
+
+
+def _fsync_dir(folder: Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def atomic_write_bytes(path: Path, data: bytes, sync_dir: bool = False) -> None:
+    """Write ``data`` to ``path`` so that no reader ever sees a partial file.
+
+    The file gets the mode the umask gives. With ``sync_dir`` the folder is synced after
+    the rename, making it (and every rename before it there) durable. On any error the
+    temporary file is removed and ``path`` is left as it was.
+    """
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as handle:
+            os.fchmod(handle.fileno(), file_mode())
             handle.write(data)
             handle.flush()
             os.fsync(handle.fileno())
@@ -79,20 +130,20 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    if sync_dir:
+        _fsync_dir(path.parent)
+
+
+def parquet_bytes(frame: pd.DataFrame) -> bytes:
+    """A table as the bytes of a parquet file."""
+    buffer = io.BytesIO()
+    frame.to_parquet(buffer, index=False)
+    return buffer.getvalue()
 
 
 def atomic_write_parquet(path: Path, frame: pd.DataFrame) -> None:
     """Write a table to ``path`` under a temporary name, then rename it into place."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        frame.to_parquet(tmp, index=False)
-        with open(tmp, "rb") as handle:
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write_bytes(path, parquet_bytes(frame))
 
 
 def tables(results: Sequence[RunResult]) -> dict[str, pd.DataFrame]:
@@ -179,79 +230,98 @@ class ResultsStore:
         if runs is not None:
             manifest.update(runs)
         atomic_write_bytes(
-            self.dir / "manifest.json", json.dumps(manifest, indent=2).encode("utf-8")
+            self.dir / "manifest.json", json.dumps(manifest, indent=2).encode("utf-8"), True
         )
 
     # Writing -----------------------------------------------------------------
 
     def write_chunk(self, results: Sequence[RunResult]) -> None:
-        """Store finished runs: the other tables' parts first, the runs part last."""
+        """Store finished runs: one part per table, then the chunk's manifest.
+
+        On an error (a full disk, say) the parts this call wrote are removed again, so
+        the folder holds what it held before, and the error is raised. A process killed
+        in the middle leaves an unfinished chunk, which the next check moves aside.
+        """
         if not results:
             return
-        part = f"{uuid.uuid4().hex[:12]}"
+        checked = self._verified()  # before this chunk's files exist, so it is listed once
+        chunk = uuid.uuid4().hex[:12]
         frames = tables(results)
-        for name in ("assignments", "worlds", "rounds"):
-            frame = frames[name].assign(_part=part)
-            atomic_write_parquet(self.parts / f"{name}-{part}.parquet", frame)
-        atomic_write_parquet(
-            self.parts / f"runs-{part}.parquet", frames["runs"].assign(_part=part)
-        )
+        entries: dict[str, dict[str, Any]] = {}
+        written: list[Path] = []
+        try:
+            for name in TABLES:
+                path = self.parts / f"{name}-{chunk}.parquet"
+                data = parquet_bytes(frames[name].assign(_part=chunk))
+                atomic_write_bytes(path, data)
+                written.append(path)
+                entries[name] = part_entry(path.name, data, frames[name])
+            manifest = chunk_manifest(chunk, entries, frames)
+            atomic_write_bytes(
+                self.parts / f"chunk-{chunk}.json", json.dumps(manifest).encode("utf-8"), True
+            )
+        except Exception:
+            for path in written:
+                path.unlink(missing_ok=True)
+            raise
+        runs = {rid: entry["ok"] for rid, entry in manifest["runs"].items()}
+        files = {name: self.parts / entries[name]["file"] for name in TABLES}
+        checked.chunks.append(Chunk(chunk, files, runs))
 
     # Reading -----------------------------------------------------------------
 
-    def _read_parts(self, name: str) -> pd.DataFrame:
-        files = sorted(self.parts.glob(f"{name}-*.parquet")) if self.parts.exists() else []
-        frames = [pd.read_parquet(f) for f in files]
-        frames = [f for f in frames if not f.empty]
-        if not frames:
-            return pd.DataFrame()
-        return pd.concat(frames, ignore_index=True)
+    def verify(self) -> Verified:
+        """Check every stored chunk; move the damaged and unfinished to ``quarantine/``."""
+        self._checked = verify(self.dir)
+        return self._checked
 
-    def _chosen_runs(self) -> pd.DataFrame:
-        """One row per run id: a success if there is one (the first stored), else a failure."""
-        runs = self._read_parts("runs")
-        if runs.empty:
-            return runs
-        failed = runs["error"].notna() if "error" in runs else pd.Series(False, index=runs.index)
-        runs = runs.assign(_failed=failed).sort_values("_failed", kind="stable")
-        return runs.drop_duplicates("run_id", keep="first").drop(columns="_failed")
+    def _verified(self) -> Verified:
+        if getattr(self, "_checked", None) is None:
+            self.verify()
+        return self._checked
+
+    def _chosen(self) -> dict[str, str]:
+        """Run id -> the chunk whose rows are kept: the first success, else the first failure."""
+        chosen: dict[str, str] = {}
+        failed: set[str] = set()
+        for chunk in sorted(self._verified().chunks, key=lambda c: c.id):
+            for rid, ok in chunk.runs.items():
+                if rid not in chosen or (ok and rid in failed):
+                    chosen[rid] = chunk.id
+                    failed.discard(rid)
+                    if not ok:
+                        failed.add(rid)
+        return chosen
 
     def completed_ids(self) -> set[str]:
-        """Run ids stored without error."""
-        runs = self._chosen_runs()
-        if runs.empty:
-            return set()
-        ok = runs["error"].isna() if "error" in runs else pd.Series(True, index=runs.index)
-        return set(runs.loc[ok, "run_id"])
+        """Run ids stored without error, in chunks that checked."""
+        return {rid for c in self._verified().chunks for rid, ok in c.runs.items() if ok}
+
+    def _read(self, name: str, chosen: dict[str, str], order: dict[str, int]) -> pd.DataFrame:
+        """One table: the chosen chunk's rows of every planned run, in batch order."""
+        frames = []
+        for chunk in self._verified().chunks:
+            keep = {rid for rid, cid in chosen.items() if cid == chunk.id and rid in order}
+            if not keep:
+                continue
+            frame = pd.read_parquet(chunk.files[name])
+            frames.append(frame[frame["run_id"].isin(keep)].drop(columns="_part", errors="ignore"))
+        frames = [f for f in frames if not f.empty]
+        if not frames:
+            return pd.DataFrame(columns=COLUMNS.get(name, ["run_id"]))
+        frame = pd.concat(frames, ignore_index=True)
+        frame = frame.assign(_order=frame["run_id"].map(order))
+        return frame.sort_values("_order", kind="stable").drop(columns="_order")
 
     def consolidate(self, specs: Sequence[RunSpec]) -> dict[str, pd.DataFrame]:
-        """Write the four tables from the parts, in batch order, one row per run."""
+        """Write the four tables from the checked parts, in batch order, one run once."""
         order = {spec.run_id: spec.index for spec in specs}
-        runs = self._chosen_runs()
-        out: dict[str, pd.DataFrame] = {}
-        if runs.empty:
-            runs = pd.DataFrame(columns=["run_id"])
-        runs = runs[runs["run_id"].isin(order)]
-        runs = runs.assign(_order=runs["run_id"].map(order)).sort_values("_order", kind="stable")
-        chosen = dict(zip(runs["run_id"], runs.get("_part", pd.Series(dtype=str)), strict=True))
-        out["runs"] = normalise_runs(
-            runs.drop(columns=["_order", "_part"], errors="ignore").reset_index(drop=True)
-        )
+        chosen = self._chosen()
+        out = {"runs": normalise_runs(self._read("runs", chosen, order).reset_index(drop=True))}
         for name in ("assignments", "worlds", "rounds"):
-            frame = self._read_parts(name)
-            if frame.empty:
-                out[name] = pd.DataFrame(columns=COLUMNS[name])
-                continue
-            keep = frame["run_id"].map(chosen) == frame["_part"]
-            frame = frame[keep]
-            frame = frame.assign(_order=frame["run_id"].map(order)).sort_values(
-                "_order", kind="stable"
-            )
-            out[name] = frame.drop(columns=["_order", "_part"]).reset_index(drop=True)
+            out[name] = self._read(name, chosen, order).reset_index(drop=True)
         for name, frame in out.items():
             atomic_write_parquet(self.dir / f"{name}.parquet", frame)
         n_failed = int(out["runs"]["error"].notna().sum()) if "error" in out["runs"] else 0
-        self._write_manifest(
-            {"runs": len(out["runs"]), "failed": n_failed, "planned": len(specs)}
-        )
+        self._write_manifest({"runs": len(out["runs"]), "failed": n_failed, "planned": len(specs)})
         return out
