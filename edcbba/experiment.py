@@ -12,12 +12,19 @@ so scheduling costs little next to the runs themselves.
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import os
+import signal
+import socket
+import threading
 import traceback
+import urllib.parse
+import warnings
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from typing import Protocol
+from typing import Any, Protocol
 
 from edcbba.outcome import Outcome
 from edcbba.run import RunResult, RunSpec, failed_result, run_one, simulate
@@ -114,11 +121,34 @@ class InProcessExecutor:
         pass
 
 
+def _worker_signals() -> None:
+    """In a worker: Ctrl-C is the main process's to handle; SIGTERM and SIGHUP just end it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
+
+
+def _stop(pool: ProcessPoolExecutor, grace_s: float = 2.0) -> None:
+    """Stop a pool now: cancel what waits, terminate the workers (kill those that linger)."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        with contextlib.suppress(OSError, ValueError):
+            process.terminate()
+    for process in processes:
+        with contextlib.suppress(OSError, ValueError, AssertionError):
+            process.join(grace_s)
+            if process.is_alive():
+                process.kill()
+                process.join(grace_s)
+
+
 class ProcessExecutor:
     """Local worker processes.
 
     A worker that dies takes only its chunk in flight with it: the pool is restarted
-    once and the unfinished chunks go on.
+    once and the unfinished chunks go on. Workers ignore Ctrl-C; when the batch stops
+    early (interrupted, or its consumer gave up) they are terminated, not waited for.
     """
 
     def __init__(self, workers: int) -> None:
@@ -129,9 +159,10 @@ class ProcessExecutor:
         remaining = list(chunks)
         restarts = 0
         while remaining:
-            self._pool = ProcessPoolExecutor(max_workers=self.workers)
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_worker_signals)
             futures = {self._pool.submit(run_chunk, chunk): n for n, chunk in enumerate(remaining)}
             done_ids: set[int] = set()
+            finished_all = False
             try:
                 pending = set(futures)
                 while pending:
@@ -141,17 +172,28 @@ class ProcessExecutor:
                         done_ids.add(futures[future])
                         yield results
                 remaining = []
+                finished_all = True
             except BrokenProcessPool:
                 restarts += 1
                 if restarts > 1:
                     raise
                 remaining = [c for n, c in enumerate(remaining) if n not in done_ids]
             finally:
-                self._pool.shutdown(wait=False, cancel_futures=True)
+                if finished_all:
+                    self._pool.shutdown(wait=True)
+                else:
+                    _stop(self._pool)
 
     def close(self) -> None:  # noqa: D102
         if self._pool is not None:
-            self._pool.shutdown(wait=False, cancel_futures=True)
+            _stop(self._pool)
+
+
+def quiet_dask() -> None:
+    """Silence Dask's loggers and warnings: a stopped cluster says nothing."""
+    for name in ("distributed", "dask", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+    warnings.filterwarnings("ignore", module=r"(distributed|dask|tornado)(\..*)?")
 
 
 class DaskExecutor:
@@ -161,13 +203,24 @@ class DaskExecutor:
         from dask.distributed import Client, LocalCluster
 
         self._cluster = None
+        self._client = None
         if scheduler == "local":
-            self._cluster = LocalCluster(
-                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-            )
+            # The cluster's processes inherit an ignored Ctrl-C: the main process stops them.
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if _main_thread() else None
+            try:
+                self._cluster = LocalCluster(
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                )
+            finally:
+                if previous is not None:
+                    signal.signal(signal.SIGINT, previous)
             self._client = Client(self._cluster)
         else:
-            self._client = Client(scheduler, timeout="20s")
+            self._client = Client(scheduler, timeout="3s")
         self.workers = max(1, len(self._client.scheduler_info().get("workers", {})) or workers)
 
     def run(self, chunks: Sequence[list[RunSpec]]) -> Iterator[list[RunResult]]:  # noqa: D102
@@ -178,13 +231,89 @@ class DaskExecutor:
             for future in as_completed(futures):
                 yield future.result()
         finally:
-            for future in futures:
-                future.cancel()
+            with contextlib.suppress(Exception):
+                self._client.cancel(futures)
 
     def close(self) -> None:  # noqa: D102
-        self._client.close()
-        if self._cluster is not None:
-            self._cluster.close()
+        quiet_dask()
+        with contextlib.suppress(Exception):
+            if self._client is not None:
+                self._client.close(timeout=5)
+        with contextlib.suppress(Exception):
+            if self._cluster is not None:
+                self._cluster.close(timeout=5)
+
+
+def _main_thread() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
+#: Address schemes of a Dask scheduler reachable over TCP, and Dask's default port.
+SCHEDULER_SCHEMES = ("tcp", "tls")
+DEFAULT_SCHEDULER_PORT = 8786
+
+
+def scheduler_endpoint(address: str) -> tuple[str, int]:
+    """The host and port of a scheduler address ``tcp://HOST[:PORT]``.
+
+    Raises:
+        ValueError: saying what is wrong with the address.
+    """
+    scheme, sep, rest = address.partition("://")
+    if not sep or scheme not in SCHEDULER_SCHEMES:
+        raise ValueError("give tcp://HOST:PORT (or tls://HOST:PORT), or 'local'")
+    parts = urllib.parse.urlsplit(f"//{rest}")
+    try:
+        port = parts.port
+    except ValueError:
+        port = -1
+    if port is not None and not 0 < port < 65536:
+        raise ValueError(f"port {rest.rpartition(':')[2]!r} is not a port number (1-65535)")
+    if not parts.hostname or parts.path not in ("", "/") or parts.query or parts.fragment:
+        raise ValueError("give tcp://HOST:PORT (or tls://HOST:PORT), or 'local'")
+    return parts.hostname, port or DEFAULT_SCHEDULER_PORT
+
+
+def _resolve(host: str, port: int, timeout_s: float) -> list[Any]:
+    """``getaddrinfo`` with a time limit (in a thread left behind if the resolver hangs)."""
+    box: dict[str, Any] = {}
+
+    def work() -> None:
+        try:
+            box["found"] = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+        except OSError as exc:
+            box["error"] = exc
+
+    thread = threading.Thread(target=work, daemon=True)
+    thread.start()
+    thread.join(timeout_s)
+    if "error" in box:
+        raise OSError(f"cannot resolve host {host!r} ({box['error']})")
+    if "found" not in box:
+        raise OSError(f"cannot resolve host {host!r} within {timeout_s:g} s")
+    return box["found"]
+
+
+def probe_scheduler(address: str, timeout_s: float = 2.5) -> None:
+    """Check that something listens at a scheduler address, within ``timeout_s``.
+
+    Raises:
+        ValueError: the address is not one (unknown scheme, no host, bad port).
+        OSError: the host does not resolve or nothing answers there in time.
+    """
+    host, port = scheduler_endpoint(address)
+    errors = []
+    for family, kind, proto, _, sockaddr in _resolve(host, port, timeout_s):
+        with socket.socket(family, kind, proto) as sock:
+            sock.settimeout(timeout_s)
+            try:
+                sock.connect(sockaddr)
+                return
+            except TimeoutError:
+                errors.append(f"no answer within {timeout_s:g} s")
+            except OSError as exc:
+                errors.append(exc.strerror or str(exc))
+    raise OSError(f"nothing answers at {host}:{port} ({'; '.join(dict.fromkeys(errors))})")
 
 
 def make_executor(workers: int, scheduler: str | None = None) -> Executor:

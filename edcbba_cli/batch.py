@@ -1,8 +1,14 @@
-"""``edcbba run``: a scenario's batch into a results folder, with progress and a summary."""
+"""``edcbba run``: a scenario's batch into a results folder, with progress and a summary.
+
+Exit codes: 0 every run stored, 1 some runs failed (each stored with its error), 2 bad
+input or environment (one line on stderr, nothing created), 130 interrupted (Ctrl-C,
+SIGTERM or SIGHUP: workers stopped, what was stored kept; the same command resumes).
+"""
 
 from __future__ import annotations
 
 import time
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -19,7 +25,9 @@ from rich.progress import (
 from edcbba.experiment import Executor, chunked, default_workers, expand, make_executor
 from edcbba.scenario import ScenarioError, load_scenario
 from edcbba.store import ResultsStore, StoreConflict
+from edcbba_cli.interrupts import Interrupts
 from edcbba_cli.output import console, errors, fail
+from edcbba_cli.preflight import check_out_folder, check_scheduler, describe
 from edcbba_cli.summary import summary_table
 
 if TYPE_CHECKING:
@@ -42,7 +50,35 @@ def run(
     ),
     quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
 ) -> None:
-    """Run every replicate of every sweep point into a results folder; resumes if stopped."""
+    """Run every replicate of every sweep point into a results folder; resumes if stopped.
+
+    Exit codes: 0 all runs stored, 1 some runs failed, 2 bad input or environment,
+    130 interrupted.
+    """
+    with Interrupts() as signals:
+        try:
+            code = _batch(scenario, out, workers, scheduler, force, quiet, signals)
+        except KeyboardInterrupt:
+            signals.stop_now()
+            code = _interrupted()
+    raise typer.Exit(code=code)
+
+
+def _interrupted() -> int:
+    errors.print("interrupted: run the same command again to resume", soft_wrap=True)
+    return 130
+
+
+def _batch(
+    scenario: Path,
+    out: Path | None,
+    workers: int,
+    scheduler: str | None,
+    force: bool,
+    quiet: bool,
+    signals: Interrupts,
+) -> int:
+    """The batch, checks first; returns the exit code (bad input exits 2 from inside)."""
     try:
         sc, text = load_scenario(scenario)
         specs = expand(sc)
@@ -50,33 +86,73 @@ def run(
         fail(str(exc))
     if workers < 0:
         fail(f"--workers = {workers}: must be 0 (one per core) or a positive count")
-    if scheduler is not None and not (scheduler == "local" or "://" in scheduler):
-        fail(f"--scheduler = {scheduler!r}: give tcp://HOST:PORT or 'local'")
     n_workers = workers or default_workers()
     out_dir = out if out is not None else Path("results") / sc.name
-    if out_dir.exists() and not out_dir.is_dir():
-        fail(f"--out = {str(out_dir)!r}: exists and is not a folder")
+    check_out_folder(out_dir)
     store = ResultsStore(out_dir, sc, text)
     try:
+        store.check()
+    except StoreConflict as exc:
+        if not force:
+            fail(str(exc))
+    check_scheduler(scheduler)
+    executor = _executor(n_workers, scheduler)
+    try:
+        todo = _open(store, specs, force, out_dir)
+    except BaseException:
+        executor.close()
+        raise
+    started = time.perf_counter()
+    stopped, problem = _execute(executor, store, todo, sc.name, quiet, started, signals)
+    if stopped == "storage":
+        fail(problem)
+    backend = f"Dask scheduler {scheduler}" if scheduler else f"{executor.workers} worker(s)"
+    try:
+        n_failed = _finish(store, specs, backend, out_dir, started)
+    except OSError as exc:
+        fail(f"cannot write the tables of {out_dir}: {describe(exc)}; the parts are kept")
+    if stopped == "interrupted":
+        return _interrupted()
+    if problem:
+        fail(problem)
+    return 1 if n_failed else 0
+
+
+def _open(store: ResultsStore, specs: list[RunSpec], force: bool, out_dir: Path) -> list[RunSpec]:
+    """Open the folder, check its parts (quarantining the damaged); the runs still to do."""
+    try:
         store.open(force=force)
+        checked = store.verify()
+        stored = store.completed_ids()
     except StoreConflict as exc:
         fail(str(exc))
-    stored = store.completed_ids()
+    except OSError as exc:
+        fail(f"--out = {str(out_dir)!r}: cannot write there: {describe(exc)}")
+    if checked.quarantined:
+        errors.print(
+            f"quarantined {len(checked.quarantined)} damaged or unfinished part file(s) to "
+            f"{out_dir / 'quarantine'}/ ({'; '.join(checked.reasons)}): "
+            f"{', '.join(checked.quarantined)}; their runs are run again",
+            markup=False,
+            highlight=False,
+            soft_wrap=True,
+        )
     todo = [spec for spec in specs if spec.run_id not in stored]
     if stored:
         console.print(f"resuming: {len(specs) - len(todo)} of {len(specs)} runs already stored")
-    try:
-        executor = make_executor(n_workers, scheduler)
-    except OSError as exc:
-        fail(f"--scheduler = {scheduler!r}: cannot connect ({exc})")
+    return todo
 
-    started = time.perf_counter()
-    interrupted = _execute(executor, store, todo, sc.name, quiet, started)
-    backend = f"Dask scheduler {scheduler}" if scheduler else f"{executor.workers} worker(s)"
-    _finish(store, specs, backend, out_dir, started)
-    if interrupted:
-        errors.print("interrupted: run the same command again to resume", soft_wrap=True)
-        raise typer.Exit(code=130)
+
+def _executor(n_workers: int, scheduler: str | None) -> Executor:
+    try:
+        return make_executor(n_workers, scheduler)
+    except ImportError as exc:
+        fail(f"--scheduler needs Dask ({exc.name} missing): pip install 'dask[distributed]'")
+    except Exception as exc:  # noqa: BLE001 - whatever answered there is not a scheduler
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if not isinstance(exc, OSError):
+            reason = f"what answers is not one: {type(exc).__name__}"
+        fail(f"--scheduler = {scheduler!r}: cannot connect to a Dask scheduler there ({reason})")
 
 
 def _progress(quiet: bool) -> Progress:
@@ -102,34 +178,58 @@ def _execute(
     name: str,
     quiet: bool,
     started: float,
-) -> bool:
+    signals: Interrupts,
+) -> tuple[str, str]:
     """Run ``todo`` on ``executor``, storing each chunk as it completes.
 
     Returns:
-        Whether the batch was interrupted (Ctrl-C); the executor is closed either way.
+        How it stopped (``done``, ``interrupted``, ``workers`` or ``storage``) and, for the
+        last two, the one-line error; the executor is closed in every case.
     """
     progress = _progress(quiet)
     failed = 0
     try:
         with progress:
             bar = progress.add_task(name, total=len(todo), failed=0, rate="-")
-            for results in executor.run(chunked(todo, executor.workers)):
-                store.write_chunk(results)
+            batches = executor.run(chunked(todo, executor.workers))
+            while True:
+                try:
+                    results = next(batches, None)
+                except (BrokenProcessPool, OSError) as exc:
+                    return "workers", f"the workers stopped ({type(exc).__name__}: {exc}); " + (
+                        "the runs stored so far are kept: run the same command again to resume"
+                    )
+                if results is None:
+                    return "done", ""
+                try:
+                    with signals.deferred():
+                        store.write_chunk(results)
+                except OSError as exc:
+                    return "storage", (
+                        f"cannot store results in {store.dir}: {describe(exc)}; the runs stored "
+                        "before are kept: fix this and run the same command again to resume"
+                    )
                 failed += sum(1 for r in results if r.run.get("error"))
                 done = progress.tasks[bar].completed + len(results)
                 rate = done / max(time.perf_counter() - started, 1e-9)
                 progress.update(bar, advance=len(results), failed=failed, rate=f"{rate:.1f}")
     except KeyboardInterrupt:
-        return True
+        signals.stop_now()
+        return "interrupted", ""
     finally:
+        if signals.received is not None:
+            signals.stop_now()  # a signal held during the last write: stopping anyway
         executor.close()
-    return False
 
 
 def _finish(
     store: ResultsStore, specs: list[RunSpec], backend: str, out_dir: Path, started: float
-) -> None:
-    """Consolidate the stored parts; print the summary, the run count and the first error."""
+) -> int:
+    """Consolidate the stored parts; print the summary, the run count and the first error.
+
+    Returns:
+        The number of stored runs that failed.
+    """
     frames = store.consolidate(specs)
     runs = frames["runs"]
     ok = runs[runs["error"].isna()] if "error" in runs else runs
@@ -143,3 +243,4 @@ def _finish(
     if n_failed:
         first = runs.loc[runs["error"].notna(), "error"].iloc[0]
         console.print(f"failed runs are in runs.parquet with their error; first: {first}")
+    return n_failed

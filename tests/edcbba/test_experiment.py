@@ -157,7 +157,7 @@ def test_a_failing_run_is_recorded_and_the_batch_goes_on(reference, tmp_path, mo
     monkeypatch.setattr(experiment, "run_one", flaky)
     out = tmp_path / "flaky"
     result = CliRunner().invoke(app, ["run", str(path), "--out", str(out), "--workers", "1"])
-    assert result.exit_code == 0, result.output
+    assert result.exit_code == 1, result.output
     assert "(2 failed)" in result.output
     runs = pd.read_parquet(out / "runs.parquet")
     failed = runs[runs["error"].notna()]
