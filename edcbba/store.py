@@ -25,6 +25,7 @@ deleted.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import io
 import json
@@ -213,9 +214,20 @@ class ResultsStore:
             stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%S")
             aside = self.dir.parent / f"{self.dir.name}.superseded-{stamp}"
             shutil.move(str(self.dir), aside)
-        self.parts.mkdir(parents=True, exist_ok=True)
-        atomic_write_bytes(self.dir / "scenario.yaml", self.scenario_text.encode("utf-8"))
-        self._write_manifest(runs=None)
+        created = [p for p in (self.parts, self.dir, *self.dir.parents) if not p.exists()]
+        try:
+            self.parts.mkdir(parents=True, exist_ok=True)
+            atomic_write_bytes(self.dir / "scenario.yaml", self.scenario_text.encode("utf-8"))
+            self._write_manifest(runs=None)
+        except OSError:
+            # A folder this call made is removed again: a failed open leaves nothing.
+            if self.dir in created:
+                for name in ("scenario.yaml", "manifest.json"):
+                    (self.dir / name).unlink(missing_ok=True)
+            for folder in created:
+                with contextlib.suppress(OSError):
+                    folder.rmdir()
+            raise
 
     def _write_manifest(self, runs: dict[str, int] | None) -> None:
         manifest = {
