@@ -28,6 +28,7 @@ def protocol_parameters(name: str) -> dict[str, Any]:
     return {f.name: f.default for f in dataclasses.fields(PROTOCOLS[name])}
 
 
+_MAX_TEXT = 1000
 _CALL = re.compile(r"^\s*([\w.-]+)\s*(?:\((.*)\))?\s*$")
 
 
@@ -40,21 +41,45 @@ def parse_protocol(text: str) -> tuple[str, dict[str, Any]]:
     Raises:
         ValueError: if the text is not of that form.
     """
+    if not isinstance(text, str) or len(text) > _MAX_TEXT:
+        raise ValueError(
+            f"protocol {_short(text)}: expected a string of at most {_MAX_TEXT} characters"
+        )
     match = _CALL.match(text)
     if not match:
-        raise ValueError(f"protocol {text!r}: expected NAME or NAME(key=value, ...)")
+        raise ValueError(f"protocol {_short(text)}: expected NAME or NAME(key=value, ...)")
     name, args = match.group(1), match.group(2)
     params: dict[str, Any] = {}
     if args and args.strip():
         try:
             call = ast.parse(f"f({args})", mode="eval").body
             assert isinstance(call, ast.Call) and not call.args
-            params = {kw.arg: ast.literal_eval(kw.value) for kw in call.keywords}
-        except (SyntaxError, ValueError, AssertionError):
+            params = _keywords(call, text)
+        except _Refused as exc:
+            raise ValueError(str(exc)) from None
+        except (SyntaxError, ValueError, AssertionError, TypeError, MemoryError, RecursionError):
             raise ValueError(
-                f"protocol {text!r}: parameters must be key=value with literal values"
+                f"protocol {_short(text)}: parameters must be key=value with literal values"
             ) from None
     return name, params
+
+
+def _keywords(call: ast.Call, text: str) -> dict[str, Any]:
+    params: dict[str, Any] = {}
+    for kw in call.keywords:
+        if kw.arg is None:
+            raise _Refused(f"protocol {_short(text)}: '**' is not allowed; write key=value")
+        params[kw.arg] = ast.literal_eval(kw.value)
+    return params
+
+
+class _Refused(Exception):
+    """A parameter list of a form the scenario does not accept."""
+
+
+def _short(value: object, limit: int = 80) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def make_protocol(text: str, params: dict[str, Any] | None = None) -> Protocol:
