@@ -1,19 +1,24 @@
 """The scenario file: a pydantic schema, read in one place, and its sweep expansion.
 
 Every model forbids unknown keys and is frozen, so a typo in a key is an error naming
-it and a bad value names the key, the value and what is allowed.
+it and a bad value names the key, the value and what is allowed. Every number is finite
+and every integer fits in 64 bits; the limits below keep one run's memory, and a batch's
+size, bounded (the README's "Limits of a scenario" lists them with the reasons).
 """
 
 from __future__ import annotations
 
 import copy
 import itertools
+import math
+import re
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import yaml
 from pydantic import (
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Field,
     PrivateAttr,
@@ -23,6 +28,8 @@ from pydantic import (
 )
 
 from edcbba.protocols import PROTOCOLS, make_protocol, parse_protocol
+from edcbba.scenario_checks import unread_key_errors
+from edcbba.scenario_yaml import YamlInputError, parse_yaml, read_yaml, short
 from netsim import ChannelConfig, ChannelConfigError, channel_config_from_mapping
 
 
@@ -30,21 +37,48 @@ class ScenarioError(ValueError):
     """A scenario that cannot be run; the message names the key, the value and what is allowed."""
 
 
+#: Largest integer any key takes (int64), and the seed's bound.
+INT64_MAX = 2**63 - 1
+#: Most agents: the medium holds several (N_a, N_a) float matrices (32 MB each at 2000).
+MAX_AGENTS = 2000
+#: Most agent-task cells: the team holds (N_a, N_t) bids and winners, 16 bytes a cell.
+MAX_AGENT_TASKS = 10_000_000
+#: Longest run, in rounds (max_rounds, rounds, quiet_rounds).
+MAX_ROUNDS = 1_000_000
+#: Largest side of the area, in metres.
+MAX_AREA_M = 1e7
+#: Most runs in a batch (sweep points x replicates).
+MAX_RUNS = 1_000_000
+#: Most sweep points (each is one validated scenario, held by a batch).
+MAX_SWEEP_POINTS = 10_000
+#: A scenario's name: one folder name under results/.
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,99}")
+
+
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
-Point = tuple[float, float]
-PositiveInt = Annotated[int, Field(gt=0, strict=True)]
-PositiveFloat = Annotated[float, Field(gt=0)]
-NonNegativeFloat = Annotated[float, Field(ge=0)]
-Probability = Annotated[float, Field(ge=0, le=1)]
+def _number(value: Any) -> Any:
+    if isinstance(value, bool):
+        raise ValueError("must be a number, not true or false")
+    return value
+
+
+Float = Annotated[float, BeforeValidator(_number)]
+Point = tuple[Float, Float]
+Int64 = Annotated[int, Field(strict=True, le=INT64_MAX)]
+PositiveInt = Annotated[int, Field(gt=0, le=INT64_MAX, strict=True)]
+RoundCount = Annotated[int, Field(gt=0, le=MAX_ROUNDS, strict=True)]
+PositiveFloat = Annotated[Float, Field(gt=0)]
+NonNegativeFloat = Annotated[Float, Field(ge=0)]
+Probability = Annotated[Float, Field(ge=0, le=1)]
 
 
 class AgentsConfig(_Strict):
     """The robots: how many, where they start, how fast they fly."""
 
-    count: PositiveInt = 10
+    count: Annotated[int, Field(gt=0, le=MAX_AGENTS, strict=True)] = 10
     placement: Literal["chained", "uniform", "explicit"] = "chained"
     link_range_m: PositiveFloat = 10.0
     speed_mps: PositiveFloat = 1.0
@@ -59,7 +93,7 @@ class AgentsConfig(_Strict):
 class TasksConfig(_Strict):
     """The tasks: how many, where, what each is worth and how long it takes."""
 
-    count: PositiveInt = 20
+    count: Annotated[int, Field(gt=0, le=MAX_AGENT_TASKS, strict=True)] = 20
     placement: Literal["uniform", "explicit"] = "uniform"
     value: PositiveFloat = 100.0
     duration_s: NonNegativeFloat = 0.0
@@ -86,7 +120,9 @@ def _check_explicit(placement: str, positions: list[Point] | None, count: int, w
 class WorldConfig(_Strict):
     """The area, the agents and the tasks."""
 
-    area_m: tuple[PositiveFloat, PositiveFloat] = (100.0, 100.0)
+    area_m: tuple[
+        Annotated[Float, Field(gt=0, le=MAX_AREA_M)], Annotated[Float, Field(gt=0, le=MAX_AREA_M)]
+    ] = (100.0, 100.0)
     agents: AgentsConfig = AgentsConfig()
     tasks: TasksConfig = TasksConfig()
 
@@ -100,7 +136,31 @@ class WorldConfig(_Strict):
                         f"world.{where}.positions[{n}] = [{x}, {y}] lies outside "
                         f"area_m [{width}, {height}]"
                     )
+        cells = self.agents.count * self.tasks.count
+        if cells > MAX_AGENT_TASKS:
+            raise ValueError(
+                f"world.agents.count x world.tasks.count = {self.agents.count} x "
+                f"{self.tasks.count} = {cells}: at most {MAX_AGENT_TASKS} (the team holds "
+                "(N_a, N_t) tables)"
+            )
+        _check_chain(self)
         return self
+
+
+def _check_chain(world: WorldConfig) -> None:
+    """Chained placement redraws until a point falls in the area: it must often."""
+    agents = world.agents
+    if agents.placement != "chained" or agents.count < 2:
+        return
+    width, height = world.area_m
+    radius = agents.link_range_m
+    # Fraction of the link disk inside the area, for a parent in a corner, >= 1/1000.
+    if min(width, radius) * min(height, radius) < 4e-3 * math.pi * radius**2:
+        raise ValueError(
+            f"world.agents.link_range_m = {radius} is too large for area_m "
+            f"[{width}, {height}]: chained placement would redraw almost every point; "
+            "give a link range at most a few times the area's sides"
+        )
 
 
 class AlgorithmConfig(_Strict):
@@ -117,12 +177,12 @@ class AlgorithmConfig(_Strict):
     bundle_size: PositiveInt = 2
     discount_per_s: NonNegativeFloat = 0.01
     round_s: PositiveFloat = 1.0
-    max_rounds: PositiveInt = 500
+    max_rounds: RoundCount = 500
     termination: Literal["quiet", "oracle", "rounds"] = "quiet"
-    quiet_rounds: PositiveInt | None = Field(
+    quiet_rounds: RoundCount | None = Field(
         default=None, description="rounds without change that end a run; default N_a"
     )
-    rounds: PositiveInt | None = Field(
+    rounds: RoundCount | None = Field(
         default=None, description="run length for termination 'rounds'"
     )
 
@@ -136,10 +196,12 @@ class AlgorithmConfig(_Strict):
 
     @model_validator(mode="after")
     def _protocol_params(self) -> AlgorithmConfig:
-        try:
-            make_protocol(self.protocol, self.params)
-        except (ValueError, TypeError) as exc:
-            raise ValueError(f"algorithm.params: {exc}") from None
+        # The string's own parameters first, so an error is blamed where it was written.
+        for where, params in (("algorithm.protocol", None), ("algorithm.params", self.params)):
+            try:
+                make_protocol(self.protocol, params)
+            except (ValueError, TypeError, OverflowError) as exc:
+                raise ValueError(f"{where} = {short(self.protocol)}: {exc}") from None
         return self
 
     @model_validator(mode="after")
@@ -157,8 +219,8 @@ class Scenario(_Strict):
     """A scenario file: one world model, one algorithm, one channel, swept and replicated."""
 
     name: str = "scenario"
-    seed: Annotated[int, Field(ge=0, strict=True)] = 1
-    replicates: PositiveInt = 1
+    seed: Annotated[int, Field(ge=0, le=INT64_MAX, strict=True)] = 1
+    replicates: Annotated[int, Field(gt=0, le=MAX_RUNS, strict=True)] = 1
     world: WorldConfig = WorldConfig()
     algorithm: AlgorithmConfig = AlgorithmConfig()
     channel: dict[str, Any] = Field(
@@ -180,6 +242,16 @@ class Scenario(_Strict):
             raise ValueError(str(exc)) from None
         return self
 
+    @field_validator("name")
+    @classmethod
+    def _safe_name(cls, name: str) -> str:
+        if not NAME_PATTERN.fullmatch(name):
+            raise ValueError(
+                "a name is one folder name under results/: 1 to 100 letters, digits, "
+                "'-', '_' or '.', not starting with '.'"
+            )
+        return name
+
     @property
     def channel_config(self) -> ChannelConfig:
         """The medium's configuration: the preset, if any, with the given keys over it."""
@@ -190,10 +262,27 @@ class Scenario(_Strict):
     def _sweep_lists(cls, sweep: dict[str, list[Any]]) -> dict[str, list[Any]]:
         for key, values in sweep.items():
             if not values:
-                raise ValueError(f"sweep.{key} is an empty list; give at least one value")
+                raise ValueError(f"sweep.{short(key)} is an empty list; give at least one value")
             if key.split(".")[0] in _UNSWEEPABLE:
-                raise ValueError(f"sweep.{key}: '{key}' cannot be swept")
+                raise ValueError(f"sweep.{short(key)}: '{short(key, 40)}' cannot be swept")
+        points = math.prod(len(values) for values in sweep.values())
+        if points > MAX_SWEEP_POINTS:
+            sizes = " x ".join(str(len(values)) for values in sweep.values())
+            raise ValueError(
+                f"{sizes} = {points} sweep points: at most {MAX_SWEEP_POINTS} "
+                "(each point is one validated scenario held in memory)"
+            )
         return sweep
+
+    @property
+    def n_points(self) -> int:
+        """Number of sweep points, computed without building them."""
+        return math.prod(len(values) for values in self.sweep.values())
+
+    @property
+    def n_runs(self) -> int:
+        """Number of runs in the batch (sweep points x replicates), without building them."""
+        return self.n_points * self.replicates
 
     def run_settings(self) -> list[tuple[dict[str, Any], Scenario]]:
         """Every point of the sweep: ``(swept values, scenario with them applied)``.
@@ -201,22 +290,25 @@ class Scenario(_Strict):
         Raises:
             ScenarioError: a swept key that does not exist or a value it cannot take.
         """
+        return list(self.iter_settings())
+
+    def iter_settings(self) -> Iterator[tuple[dict[str, Any], Scenario]]:
+        """The points of `run_settings`, in the same order, one at a time."""
         base = self.model_dump(mode="python")
         base["sweep"] = {}
         keys = list(self.sweep)
-        points = []
+        for key in keys:
+            _set_dotted(copy.deepcopy(base), key)  # an unknown key fails before any point
         for combo in itertools.product(*(self.sweep[k] for k in keys)):
             data = copy.deepcopy(base)
             for key, value in zip(keys, combo, strict=True):
                 _set_dotted(data, key)[key.split(".")[-1]] = value
+            swept = dict(zip(keys, combo, strict=True))
             try:
                 resolved = Scenario.model_validate(data)
             except ValidationError as exc:
-                raise ScenarioError(
-                    _format_validation(exc, prefix="", swept=dict(zip(keys, combo, strict=True)))
-                ) from None
-            points.append((dict(zip(keys, combo, strict=True)), resolved))
-        return points
+                raise ScenarioError(_format_validation(exc, prefix="", swept=swept)) from None
+            yield swept, resolved
 
 
 def _set_dotted(data: dict[str, Any], key: str) -> dict[str, Any]:
@@ -245,22 +337,30 @@ def _set_dotted(data: dict[str, Any], key: str) -> dict[str, Any]:
 def _format_validation(exc: ValidationError, prefix: str = "", swept: dict | None = None) -> str:
     lines = []
     for err in exc.errors():
-        loc = ".".join(str(p) for p in err["loc"] if not str(p).startswith("function-"))
-        key = prefix + loc if loc else "scenario"
+        loc = ".".join(short(p, 60) if not isinstance(p, str) else p for p in err["loc"])
+        loc = ".".join(p for p in loc.split(".") if not p.startswith("function-"))
+        key = prefix + short(loc, 120).strip("'") if loc else "scenario"
         msg = err["msg"].removeprefix("Value error, ")
-        if msg.startswith("channel."):
-            lines.append(msg)
-            continue
-        if err["type"] == "extra_forbidden":
-            lines.append(f"{key}: unknown key (value {err['input']!r})")
+        if msg.startswith(("channel.", "world.", "algorithm.")):
+            lines.append(msg)  # a check of a whole section; its message names the key
+        elif isinstance(err["input"], dict) and err["type"] != "extra_forbidden":
+            lines.append(f"{key}: {msg}")  # never echo a whole section
+        elif err["type"] == "extra_forbidden":
+            lines.append(f"{key}: unknown key (value {short(err['input'])})")
         elif err["type"] == "missing":
             lines.append(f"{key}: required key is missing")
         else:
-            lines.append(f"{key} = {err['input']!r}: {msg}")
-    text = "; ".join(lines)
+            lines.append(f"{key} = {short(err['input'])}: {msg}")
+    text = "; ".join(dict.fromkeys(lines))
     if swept:
-        text += " (with sweep values " + ", ".join(f"{k}={v!r}" for k, v in swept.items()) + ")"
-    return text
+        text += " (with sweep values " + ", ".join(f"{k}={short(v)}" for k, v in swept.items()) + ")"
+    return _cap(text)
+
+
+def _cap(text: str, limit: int = 2000) -> str:
+    """One line, at most `limit` characters."""
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def parse_scenario(text: str, source: str = "scenario") -> Scenario:
@@ -270,18 +370,36 @@ def parse_scenario(text: str, source: str = "scenario") -> Scenario:
         ScenarioError: unreadable YAML or an invalid key or value.
     """
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f"{source}: not readable as YAML: {exc}") from None
-    if data is None:
-        data = {}
+        data = parse_yaml(text)
+    except YamlInputError as exc:
+        raise ScenarioError(_cap(f"{source}: {exc}")) from None
+    return _validate_data(data, source)
+
+
+def _validate_data(data: Any, source: str) -> Scenario:
+    if data is None or data == {}:
+        raise ScenarioError(
+            f"{source}: empty scenario; give at least name, world and algorithm "
+            "(see scenarios/quick.yaml)"
+        )
     if not isinstance(data, dict):
-        raise ScenarioError(f"{source}: the top level must be a mapping of keys, got {data!r}")
+        raise ScenarioError(
+            f"{source}: the top level must be a mapping of keys, got {type(data).__name__} "
+            f"{short(data)}"
+        )
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
-        raise ScenarioError(f"{source}: {_format_validation(exc)}") from None
-    scenario.run_settings()  # a bad sweep fails now, not mid-batch
+        raise ScenarioError(_cap(f"{source}: {_format_validation(exc)}")) from None
+    if scenario.n_runs > MAX_RUNS:
+        raise ScenarioError(
+            f"{source}: {scenario.n_points} sweep points x {scenario.replicates} replicates "
+            f"= {scenario.n_runs} runs: at most {MAX_RUNS} runs in one scenario"
+        )
+    try:
+        check_sweep(scenario)  # a bad sweep or an unread key fails now, not mid-batch
+    except ScenarioError as exc:
+        raise ScenarioError(_cap(f"{source}: {exc}")) from None
     return scenario
 
 
@@ -291,11 +409,21 @@ def load_scenario(path: str | Path) -> tuple[Scenario, str]:
     Raises:
         ScenarioError: missing or unreadable file, bad YAML, invalid key or value.
     """
-    path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(f"scenario file {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"scenario file {str(path)!r} cannot be read: {exc}") from None
-    return parse_scenario(text, source=str(path)), text
+        data, text = read_yaml(path)
+    except YamlInputError as exc:
+        raise ScenarioError(_cap(str(exc))) from None
+    return _validate_data(data, str(path)), text
+
+
+def check_sweep(scenario: Scenario) -> None:
+    """Build every sweep point once (not kept) and check that every key is read.
+
+    Raises:
+        ScenarioError: a swept key that does not exist, a value it cannot take, or a key
+            that no run of the scenario reads.
+    """
+    points = (resolved for _, resolved in scenario.iter_settings())
+    messages = unread_key_errors(scenario, points)
+    if messages:
+        raise ScenarioError("; ".join(messages))

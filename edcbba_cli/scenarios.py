@@ -6,7 +6,6 @@ from pathlib import Path
 
 import typer
 
-from edcbba.experiment import expand
 from edcbba.scenario import ScenarioError, load_scenario
 from edcbba_cli.output import console, fail
 
@@ -15,7 +14,7 @@ def validate(scenario: Path = typer.Argument(..., help="scenario YAML file")) ->
     """Check a scenario file without running it."""
     try:
         sc, _ = load_scenario(scenario)
-        n_runs = len(expand(sc))
+        n_runs = sc.n_runs  # counted, not built: the file's points were validated on loading
     except ScenarioError as exc:
         fail(str(exc))
     console.print(f"{scenario}: valid, {n_runs} runs ({sc.replicates} replicates)")

@@ -15,12 +15,14 @@ from tests.conftest import scenario
 
 
 def _spec(protocol: str, replicate: int, p: float, n_agents=12, n_tasks=30, k=3) -> RunSpec:
+    # Without loss, p is not given: a key the loss model does not read is an error.
+    loss = f"{{model: bernoulli, p: {p}}}" if p else "{model: none}"
     sc = scenario(
         f"""
 seed: 31
 world: {{agents: {{count: {n_agents}, placement: chained}}, tasks: {{count: {n_tasks}}}}}
 algorithm: {{protocol: "{protocol}", bundle_size: {k}, max_rounds: 600}}
-channel: {{range_m: 10, loss: {{model: {"bernoulli" if p else "none"}, p: {p}}}}}
+channel: {{range_m: 10, loss: {loss}}}
 """
     )
     return RunSpec(sc, replicate)

@@ -1,0 +1,94 @@
+"""Keys that no run of a scenario reads: an error, since a key the model ignores lies.
+
+A scenario that writes ``loss: {model: gilbert_elliott, p: 0.3}`` runs without loss
+while its results record ``loss_p = 0.3``. So every key the user wrote (in the file or
+as a sweep key) must be read by at least one run of the batch: a key written for
+``mac.kind: jitter`` is fine in a scenario that sweeps ``channel.mac.kind`` over
+``[none, jitter]``. The channel's rules are netsim's (`netsim.readers`); the rules of
+the algorithm and world sections are here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from typing import Any
+
+from netsim.readers import explicit_keys, unread_keys
+
+__all__ = ["SELECTORS", "unread_key_errors"]
+
+#: Dotted key -> (does this resolved scenario read it, which settings do).
+SELECTORS: dict[str, tuple[Callable[[Any], bool], str]] = {
+    "algorithm.min_interval_s": (lambda sc: sc.algorithm.mode == "async", "algorithm.mode async"),
+    "algorithm.quiet_rounds": (
+        lambda sc: sc.algorithm.termination == "quiet",
+        "algorithm.termination quiet",
+    ),
+    "algorithm.rounds": (
+        lambda sc: sc.algorithm.termination == "rounds",
+        "algorithm.termination rounds",
+    ),
+    "world.agents.link_range_m": (
+        lambda sc: sc.world.agents.placement == "chained",
+        "world.agents.placement chained",
+    ),
+}
+
+
+def _written(scenario: Any, dotted: str) -> bool:
+    """Whether the file itself sets `dotted` (not a default)."""
+    *path, last = dotted.split(".")
+    node = scenario
+    for part in path:
+        if part not in node.model_fields_set:
+            return False
+        node = getattr(node, part)
+    return last in node.model_fields_set
+
+
+def unread_key_errors(scenario: Any, points: Iterable[Any]) -> list[str]:
+    """One message per key the scenario writes that none of its sweep points reads.
+
+    Args:
+        scenario: the scenario as written (with its sweep).
+        points: the resolved scenario of every sweep point (iterated once).
+    """
+    swept = set(scenario.sweep)
+    written = {key for key in SELECTORS if key in swept or _written(scenario, key)}
+    read: set[str] = set()
+    channel_unread: dict[str, str] = {}
+    channel_read: set[str] = set()
+    seen_channels: set[str] = set()
+    for point in points:
+        read.update(key for key in written if SELECTORS[key][0](point))
+        channel = point.channel
+        fingerprint = repr(channel)
+        if fingerprint in seen_channels:
+            continue
+        seen_channels.add(fingerprint)
+        unread = unread_keys(channel)
+        channel_unread.update(unread)
+        channel_read.update(key for key in explicit_keys(channel) if key not in unread)
+    messages = [
+        _message(scenario, key, SELECTORS[key][1], _setting_names(key))
+        for key in sorted(written - read)
+    ]
+    for key, readers in channel_unread.items():
+        if key not in channel_read:
+            messages.append(_message(scenario, f"channel.{key}", readers, _CHANNEL_SETTING))
+    return messages
+
+
+_CHANNEL_SETTING = "the channel's models"
+
+
+def _setting_names(key: str) -> str:
+    return SELECTORS[key][1].split(" ")[0]
+
+
+def _message(scenario: Any, key: str, readers: str, setting: str) -> str:
+    how = "swept" if key in scenario.sweep else "given"
+    return (
+        f"{key} is {how} but no run of this scenario reads it: only {readers} reads it "
+        f"(remove the key or change {setting})"
+    )
