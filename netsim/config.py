@@ -21,6 +21,7 @@ from netsim._checks import (
     check_finite,
     check_int,
     check_range,
+    show,
 )
 from netsim.loss import LOSS_MODELS
 from netsim.mac import MAC_KINDS
@@ -72,7 +73,8 @@ class LossConfig:
     def __post_init__(self) -> None:
         if self.model not in LOSS_MODELS:
             raise ChannelConfigError(
-                f"model={self.model!r} is not a known loss model; allowed: {', '.join(LOSS_MODELS)}"
+                f"model={show(self.model)} is not a known loss model; "
+                f"allowed: {', '.join(LOSS_MODELS)}"
             )
         # Every field is checked whatever the model, so a typo in an unused
         # parameter cannot lie dormant until someone switches models.
@@ -425,8 +427,9 @@ def _build(cls: type, values: dict[str, object], prefix: str, extra: dict[str, o
     for key in values:
         if key not in allowed:
             listed = sorted(allowed + (["preset"] if cls is ChannelConfig else []))
+            shown = key if len(str(key)) <= 60 else show(key, 60)
             raise ChannelConfigError(
-                f"{prefix}{key} is not a known key; allowed: {', '.join(listed)}"
+                f"{prefix}{shown} is not a known key; allowed: {', '.join(listed)}"
             )
     try:
         return cls(**{**values, **extra})
@@ -458,7 +461,7 @@ def channel_config_from_mapping(mapping: dict[str, object]) -> ChannelConfig:
             what is allowed.
     """
     if not isinstance(mapping, dict):
-        raise ChannelConfigError(f"channel={mapping!r} must be a mapping")
+        raise ChannelConfigError(f"channel={show(mapping)} must be a mapping")
     if set(mapping) == {"channel"} and isinstance(mapping["channel"], dict):
         mapping = mapping["channel"]
     values = dict(mapping)
@@ -466,7 +469,8 @@ def channel_config_from_mapping(mapping: dict[str, object]) -> ChannelConfig:
     if preset is not None:
         if preset not in PRESETS:
             raise ChannelConfigError(
-                f"channel.preset={preset!r} is not a known preset; allowed: {', '.join(PRESETS)}"
+                f"channel.preset={show(preset)} is not a known preset; "
+                f"allowed: {', '.join(PRESETS)}"
             )
         values = _merge(PRESETS[preset], values)
     sections: dict[str, object] = {}
@@ -475,6 +479,6 @@ def channel_config_from_mapping(mapping: dict[str, object]) -> ChannelConfig:
         if section is None:
             section = {}
         if not isinstance(section, dict):
-            raise ChannelConfigError(f"channel.{name}={section!r} must be a mapping")
+            raise ChannelConfigError(f"channel.{name}={show(section)} must be a mapping")
         sections[name] = _build(cls, section, f"channel.{name}.", {})
     return _build(ChannelConfig, values, "channel.", sections)  # type: ignore[return-value]
