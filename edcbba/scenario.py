@@ -339,6 +339,7 @@ def _format_validation(exc: ValidationError, prefix: str = "", swept: dict | Non
     for err in exc.errors():
         loc = ".".join(short(p, 60) if not isinstance(p, str) else p for p in err["loc"])
         loc = ".".join(p for p in loc.split(".") if not p.startswith("function-"))
+        loc = loc.replace(".[key]", " (a key)")
         key = prefix + short(loc, 120).strip("'") if loc else "scenario"
         msg = err["msg"].removeprefix("Value error, ")
         if msg.startswith(("channel.", "world.", "algorithm.")):
@@ -346,15 +347,30 @@ def _format_validation(exc: ValidationError, prefix: str = "", swept: dict | Non
         elif isinstance(err["input"], dict) and err["type"] != "extra_forbidden":
             lines.append(f"{key}: {msg}")  # never echo a whole section
         elif err["type"] == "extra_forbidden":
-            lines.append(f"{key}: unknown key (value {short(err['input'])})")
+            allowed = _allowed_keys(err["loc"][:-1])
+            lines.append(f"{key}: unknown key (value {short(err['input'])}); allowed: {allowed}")
         elif err["type"] == "missing":
             lines.append(f"{key}: required key is missing")
         else:
             lines.append(f"{key} = {short(err['input'])}: {msg}")
     text = "; ".join(dict.fromkeys(lines))
     if swept:
-        text += " (with sweep values " + ", ".join(f"{k}={short(v)}" for k, v in swept.items()) + ")"
+        text += (
+            " (with sweep values " + ", ".join(f"{k}={short(v)}" for k, v in swept.items()) + ")"
+        )
     return _cap(text)
+
+
+def _allowed_keys(loc: tuple[Any, ...]) -> str:
+    """The keys of the section at `loc` (``("world", "agents")``), for an unknown key."""
+    model: Any = Scenario
+    for part in loc:
+        field = model.model_fields.get(part) if isinstance(part, str) else None
+        inner = getattr(field, "annotation", None)
+        if not (isinstance(inner, type) and issubclass(inner, BaseModel)):
+            return "see the README"
+        model = inner
+    return ", ".join(model.model_fields)
 
 
 def _cap(text: str, limit: int = 2000) -> str:

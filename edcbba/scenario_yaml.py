@@ -17,7 +17,15 @@ from typing import Any
 import yaml
 from yaml.nodes import MappingNode, ScalarNode
 
-__all__ = ["MAX_DEPTH", "MAX_FILE_BYTES", "MAX_NODES", "YamlInputError", "parse_yaml", "read_yaml", "short"]
+__all__ = [
+    "MAX_DEPTH",
+    "MAX_FILE_BYTES",
+    "MAX_NODES",
+    "YamlInputError",
+    "parse_yaml",
+    "read_yaml",
+    "short",
+]
 
 #: Largest scenario file, in bytes (the shipped ones are under 2 KiB).
 MAX_FILE_BYTES = 1 << 20
@@ -176,4 +184,4 @@ def read_yaml(path: str | Path) -> tuple[Any, str]:
     try:
         return parse_yaml(text), text
     except YamlInputError as exc:
-        raise YamlInputError(f"{name}: {exc}") from None
+        raise YamlInputError(f"{path}: {exc}") from None

@@ -15,7 +15,14 @@ from netsim.presets import PRESETS
 
 __all__ = ["explicit_keys", "unread_keys"]
 
-_GILBERT_ELLIOTT = ("p_good_to_bad", "p_bad_to_good", "loss_good", "loss_bad", "mean_loss", "mean_burst")
+_GILBERT_ELLIOTT = (
+    "p_good_to_bad",
+    "p_bad_to_good",
+    "loss_good",
+    "loss_bad",
+    "mean_loss",
+    "mean_burst",
+)
 _DCF = ("slot_s", "difs_s", "cw_min")
 _CSMA_802154 = ("backoff_unit_s", "min_be", "max_be", "max_backoffs", "cca_s", "turnaround_s")
 _SENSING_MACS = ("csma", "csma_802154")

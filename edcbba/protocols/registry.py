@@ -43,7 +43,7 @@ def parse_protocol(text: str) -> tuple[str, dict[str, Any]]:
     """
     if not isinstance(text, str) or len(text) > _MAX_TEXT:
         raise ValueError(
-            f"protocol {_short(text)}: expected a string of at most {_MAX_TEXT} characters"
+            f"a protocol is a string of at most {_MAX_TEXT} characters, got {_short(text, 40)}"
         )
     match = _CALL.match(text)
     if not match:
@@ -54,7 +54,7 @@ def parse_protocol(text: str) -> tuple[str, dict[str, Any]]:
         try:
             call = ast.parse(f"f({args})", mode="eval").body
             assert isinstance(call, ast.Call) and not call.args
-            params = _keywords(call, text)
+            params = _keywords(call)
         except _Refused as exc:
             raise ValueError(str(exc)) from None
         except (SyntaxError, ValueError, AssertionError, TypeError, MemoryError, RecursionError):
@@ -64,11 +64,11 @@ def parse_protocol(text: str) -> tuple[str, dict[str, Any]]:
     return name, params
 
 
-def _keywords(call: ast.Call, text: str) -> dict[str, Any]:
+def _keywords(call: ast.Call) -> dict[str, Any]:
     params: dict[str, Any] = {}
     for kw in call.keywords:
         if kw.arg is None:
-            raise _Refused(f"protocol {_short(text)}: '**' is not allowed; write key=value")
+            raise _Refused("'**' is not allowed in a protocol's parameters; write key=value")
         params[kw.arg] = ast.literal_eval(kw.value)
     return params
 
