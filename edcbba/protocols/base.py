@@ -16,7 +16,15 @@ from typing import Any, ClassVar
 
 from edcbba.protocols.features import AsyncFeatures, SyncFeatures
 
-__all__ = ["Observation", "Protocol", "Send"]
+__all__ = ["MAX_PERIOD", "Observation", "Protocol", "Send", "is_round_count"]
+
+#: Longest period, in rounds, a protocol parameter takes (a run's round limit).
+MAX_PERIOD = 1_000_000
+
+
+def is_round_count(value: object) -> bool:
+    """An integer number of rounds in ``[1, MAX_PERIOD]`` (``true`` is not a number)."""
+    return type(value) is int and 1 <= value <= MAX_PERIOD
 
 
 class Send(enum.IntEnum):

@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-from edcbba.protocols.base import Observation, Protocol, Send
+from edcbba.protocols.base import MAX_PERIOD, Observation, Protocol, Send, is_round_count
 from edcbba.protocols.features import (
     AsyncEvidence,
     AsyncFeatures,
@@ -65,12 +65,11 @@ class DigestTrickle(Protocol):
     def __post_init__(self) -> None:
         for key in ("min_interval", "max_interval"):
             value = getattr(self, key)
-            if not isinstance(value, int) or value < 1:
-                raise ValueError(f"{key} = {value!r}: must be an integer >= 1")
+            if not is_round_count(value):
+                raise ValueError(f"{key} = {value!r:.80}: must be an integer in [1, {MAX_PERIOD}]")
         if self.max_interval < self.min_interval:
             raise ValueError(
-                f"max_interval = {self.max_interval}: must be >= min_interval "
-                f"({self.min_interval})"
+                f"max_interval = {self.max_interval}: must be >= min_interval ({self.min_interval})"
             )
         for key in ("prune_relays", "break_ties"):
             if not isinstance(getattr(self, key), bool):

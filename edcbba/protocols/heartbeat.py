@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-from edcbba.protocols.base import Observation, Protocol, Send
+from edcbba.protocols.base import MAX_PERIOD, Observation, Protocol, Send, is_round_count
 
 
 @dataclass
@@ -24,8 +24,11 @@ class Heartbeat(Protocol):
     period_rounds: int = 3
 
     def __post_init__(self) -> None:
-        if not isinstance(self.period_rounds, int) or self.period_rounds < 1:
-            raise ValueError(f"period_rounds = {self.period_rounds!r}: must be an integer >= 1")
+        if not is_round_count(self.period_rounds):
+            raise ValueError(
+                f"period_rounds = {self.period_rounds!r:.80}: must be an integer in "
+                f"[1, {MAX_PERIOD}]"
+            )
 
     def new_state(self) -> HeartbeatState:  # noqa: D102
         return HeartbeatState()
