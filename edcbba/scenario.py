@@ -51,6 +51,8 @@ MAX_AREA_M = 1e7
 MAX_RUNS = 1_000_000
 #: Most sweep points (each is one validated scenario, held by a batch).
 MAX_SWEEP_POINTS = 10_000
+#: Most sweep points x explicit positions: every point holds and validates its own copy.
+MAX_POINT_POSITIONS = 1_000_000
 #: A scenario's name: one folder name under results/.
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,99}")
 
@@ -412,11 +414,29 @@ def _validate_data(data: Any, source: str) -> Scenario:
             f"{source}: {scenario.n_points} sweep points x {scenario.replicates} replicates "
             f"= {scenario.n_runs} runs: at most {MAX_RUNS} runs in one scenario"
         )
+    positions = _most_positions(scenario)
+    if positions and scenario.n_points * positions > MAX_POINT_POSITIONS:
+        raise ScenarioError(
+            f"{source}: {scenario.n_points} sweep points x {positions} explicit positions = "
+            f"{scenario.n_points * positions}: at most {MAX_POINT_POSITIONS} (each point holds "
+            "its own copy of the positions)"
+        )
     try:
         check_sweep(scenario)  # a bad sweep or an unread key fails now, not mid-batch
     except ScenarioError as exc:
         raise ScenarioError(_cap(f"{source}: {exc}")) from None
     return scenario
+
+
+def _most_positions(scenario: Scenario) -> int:
+    """The most explicit positions a sweep point can hold (written or swept)."""
+    total = 0
+    for where in ("agents", "tasks"):
+        values = scenario.sweep.get(f"world.{where}.positions")
+        if values is None:
+            values = [getattr(scenario.world, where).positions]
+        total += max(len(v) if isinstance(v, list) else 0 for v in values)
+    return total
 
 
 def load_scenario(path: str | Path) -> tuple[Scenario, str]:

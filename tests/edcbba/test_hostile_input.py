@@ -352,6 +352,27 @@ MINE = {
         BASE.replace("protocol: ed-cbba,", "protocol: " + "z" * 5000 + ","),
         ["algorithm.protocol", "..."],
     ),
+    "protocol period true": (
+        BASE.replace("protocol: ed-cbba,", "protocol: 'ed-cbba-heartbeat(period_rounds=True)',"),
+        ["algorithm.protocol", "period_rounds = True"],
+    ),
+    "protocol period 10^30": (
+        BASE.replace(
+            "protocol: ed-cbba,",
+            "protocol: ed-cbba-digest, params: {max_interval: 1000000000000000000000000000000},",
+        ),
+        ["algorithm.params", "max_interval", "1000000]"],
+    ),
+    "sweep points x positions": (
+        BASE.replace(
+            "count: 4, placement: chained, link_range_m: 10",
+            "count: 400, placement: explicit, positions: [" + ", ".join(["[1, 1]"] * 400) + "]",
+        )
+        + "sweep: {algorithm.max_rounds: ["
+        + ", ".join(str(n + 1) for n in range(3000))
+        + "]}\n",
+        ["3000 sweep points x 400 explicit positions", "1000000"],
+    ),
     "recursive alias": ("name: &a [*a]\n", ["recursive alias"]),
     "tabs and junk": ("name: [\tunclosed\n", ["YAML", "line"]),
     "python tag": ("name: !!python/object/apply:os.system [echo hi]\n", ["YAML"]),
