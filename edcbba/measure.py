@@ -67,7 +67,7 @@ def _resolved(scenario: Scenario, dotted: str) -> Any:
     for part in parts:
         if isinstance(node, dict):
             node = node.get(part)
-        elif hasattr(node, part):
+        elif hasattr(node, part) and not callable(getattr(node, part)):
             node = getattr(node, part)
         else:
             return _raw(scenario, dotted)

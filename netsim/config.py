@@ -23,7 +23,7 @@ from netsim._checks import (
     check_range,
     show,
 )
-from netsim.loss import LOSS_MODELS
+from netsim.loss import LOSS_MODELS, gilbert_elliott_from_means
 from netsim.mac import MAC_KINDS
 from netsim.phy import FADING_MODELS, PATH_LOSS_MODELS, SPEED_OF_LIGHT_MPS
 from netsim.presets import PRESETS
@@ -445,7 +445,9 @@ def channel_config_from_mapping(mapping: dict[str, object]) -> ChannelConfig:
     Accepts either the ``channel:`` section itself or a dict whose only key is
     ``"channel"``. If ``preset`` is given (see `PRESETS`) it fills defaults and every
     explicit key overrides it; inside ``loss``, ``mac`` and ``phy`` keys override one
-    by one. ``null`` values are passed as ``None``.
+    by one. ``null`` values are passed as ``None``. For Gilbert-Elliott, ``loss`` may
+    give ``mean_loss`` and ``mean_burst`` instead of the chain's four keys
+    (`netsim.loss.gilbert_elliott_from_means`).
 
     Args:
         mapping: Keys as the `ChannelConfig` fields plus ``preset``; ``loss``, ``mac``
@@ -480,5 +482,10 @@ def channel_config_from_mapping(mapping: dict[str, object]) -> ChannelConfig:
             section = {}
         if not isinstance(section, dict):
             raise ChannelConfigError(f"channel.{name}={show(section)} must be a mapping")
+        if name == "loss":
+            try:
+                section = gilbert_elliott_from_means(section)
+            except ValueError as error:
+                raise ChannelConfigError(str(error)) from None
         sections[name] = _build(cls, section, f"channel.{name}.", {})
     return _build(ChannelConfig, values, "channel.", sections)  # type: ignore[return-value]

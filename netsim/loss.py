@@ -23,7 +23,66 @@ if TYPE_CHECKING:
 
     from netsim.config import LossConfig
 
-__all__ = ["LOSSES", "LOSS_MODELS", "Bernoulli", "GilbertElliott", "LossModel", "NoLoss"]
+__all__ = [
+    "LOSSES",
+    "LOSS_MODELS",
+    "Bernoulli",
+    "GilbertElliott",
+    "LossModel",
+    "NoLoss",
+    "gilbert_elliott_from_means",
+]
+
+#: The Gilbert-Elliott chain's own keys, which ``mean_loss`` and ``mean_burst`` replace.
+_CHAIN_KEYS = ("p_good_to_bad", "p_bad_to_good", "loss_good", "loss_bad")
+
+
+def gilbert_elliott_from_means(section: dict[str, object]) -> dict[str, object]:
+    """A ``loss:`` mapping with ``mean_loss`` and ``mean_burst`` turned into the chain's keys.
+
+    ``mean_burst`` is the mean length, in packets, of a run of losses: with loss 0 in
+    the good state and 1 in the bad one, ``p_bad_to_good = 1 / mean_burst`` and
+    ``p_good_to_bad = mean_loss p_bad_to_good / (1 - mean_loss)``, so the stationary
+    loss is ``mean_loss``. A mapping without either key is returned as it is.
+
+    Raises:
+        ValueError: one key without the other, a model other than gilbert_elliott, the
+            chain's keys given too, or values out of range (naming the key).
+    """
+    if "mean_loss" not in section and "mean_burst" not in section:
+        return section
+    prefix = "channel.loss."
+    missing = [k for k in ("mean_loss", "mean_burst") if k not in section]
+    if missing:
+        raise ValueError(f"{prefix}{missing[0]} is missing: give mean_loss and mean_burst together")
+    if section.get("model") != "gilbert_elliott":
+        raise ValueError(f"{prefix}mean_loss and mean_burst need model gilbert_elliott")
+    clash = [k for k in _CHAIN_KEYS if k in section]
+    if clash:
+        raise ValueError(f"{prefix}{clash[0]} cannot be given with mean_loss and mean_burst")
+    mean_loss, mean_burst = section["mean_loss"], section["mean_burst"]
+    if (
+        isinstance(mean_loss, bool)
+        or not isinstance(mean_loss, (int, float))
+        or not (0.0 <= mean_loss < 1.0)
+    ):
+        raise ValueError(f"{prefix}mean_loss={mean_loss!r:.80} must be a number in [0, 1)")
+    if (
+        isinstance(mean_burst, bool)
+        or not isinstance(mean_burst, (int, float))
+        or not (1.0 <= mean_burst < float("inf"))
+    ):
+        raise ValueError(f"{prefix}mean_burst={mean_burst!r:.80} must be a number >= 1 (packets)")
+    p_bad_to_good = 1.0 / mean_burst
+    p_good_to_bad = mean_loss * p_bad_to_good / (1.0 - mean_loss)
+    if p_good_to_bad > 1.0:
+        raise ValueError(
+            f"{prefix}mean_loss={mean_loss!r} with mean_burst={mean_burst!r} needs "
+            f"p_good_to_bad = {p_good_to_bad:.3g} > 1: give longer bursts"
+        )
+    rest = {k: v for k, v in section.items() if k not in ("mean_loss", "mean_burst")}
+    chain = {"p_good_to_bad": p_good_to_bad, "p_bad_to_good": p_bad_to_good}
+    return {**rest, **chain, "loss_good": 0.0, "loss_bad": 1.0}
 
 
 class LossModel:

@@ -86,3 +86,18 @@ def test_explicit_positions_are_used():
         "world: {agents: {count: 2, placement: explicit, positions: [[1, 1], [5, 5]]}}"
     )
     assert sc.world.agents.positions == [(1.0, 1.0), (5.0, 5.0)]
+
+
+def test_gilbert_elliott_by_mean_loss_and_burst_records_its_mean():
+    from edcbba.measure import spec_columns
+
+    sc = parse_scenario(
+        "name: ge\nworld: {agents: {count: 3}, tasks: {count: 4}}\n"
+        "channel: {loss: {model: gilbert_elliott, mean_loss: 0.2, mean_burst: 4}}\n"
+        "sweep: {channel.loss.mean_loss: [0.1, 0.3]}\n"
+    )
+    rows = [spec_columns(spec) for spec in expand(sc)]
+    assert [row["loss_mean"] for row in rows] == pytest.approx([0.1, 0.3])
+    assert [row["channel.loss.mean_loss"] for row in rows] == [0.1, 0.3]
+    assert {row["loss_p"] for row in rows} == {0.0}  # Bernoulli's p: not this model's
+    assert rows[0]["loss_model"] == "gilbert_elliott"

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from netsim import LossConfig
+from netsim import ChannelConfigError, LossConfig, channel_config_from_mapping
 from netsim.loss import LOSSES
 
 SIGMAS = 4.0
@@ -232,3 +232,41 @@ def test_surviving_is_kept_restricted_to_the_receivers(loss):
         a = frame % n
         kept = by_mask.kept(a)
         assert by_list.surviving(a, neighbours[a]).tolist() == neighbours[a][kept[neighbours[a]]].tolist()
+
+
+@pytest.mark.parametrize(("mean_loss", "mean_burst"), [(0.2, 4.0), (0.1, 2.0)])
+def test_gilbert_elliott_from_mean_loss_and_burst_realises_both(make_medium, mean_loss, mean_burst):
+    config = channel_config_from_mapping(
+        {"loss": {"model": "gilbert_elliott", "mean_loss": mean_loss, "mean_burst": mean_burst}}
+    )
+    loss = config.loss
+    assert (loss.loss_good, loss.loss_bad) == (0.0, 1.0)
+    assert loss.mean_loss() == pytest.approx(mean_loss)
+    _, lost = run_cluster(make_medium, 4, 4000, loss, seed=5)
+    n = sum(v.size for v in lost.values())
+    measured = sum(int(v.sum()) for v in lost.values()) / n
+    band = SIGMAS * math.sqrt(markov_mean_variance(loss) / n)
+    assert abs(measured - mean_loss) <= band, (measured, mean_loss, band)
+    bursts = [length for v in lost.values() for length in burst_lengths(v)]
+    assert np.mean(bursts) == pytest.approx(mean_burst, rel=0.1)
+
+
+@pytest.mark.parametrize(
+    ("loss", "names"),
+    [
+        ({"model": "gilbert_elliott", "mean_loss": 0.2}, ["mean_burst", "missing"]),
+        ({"model": "bernoulli", "mean_loss": 0.2, "mean_burst": 3}, ["gilbert_elliott"]),
+        (
+            {"model": "gilbert_elliott", "mean_loss": 0.2, "mean_burst": 3, "loss_bad": 0.5},
+            ["loss_bad", "cannot be given"],
+        ),
+        ({"model": "gilbert_elliott", "mean_loss": 1.0, "mean_burst": 3}, ["mean_loss=1.0"]),
+        ({"model": "gilbert_elliott", "mean_loss": 0.2, "mean_burst": 0.5}, ["mean_burst=0.5"]),
+        ({"model": "gilbert_elliott", "mean_loss": 0.9, "mean_burst": 1}, ["longer bursts"]),
+    ],
+)
+def test_mean_loss_and_burst_errors_name_the_key(loss, names):
+    with pytest.raises(ChannelConfigError) as error:
+        channel_config_from_mapping({"loss": loss})
+    for name in names:
+        assert name in str(error.value)
