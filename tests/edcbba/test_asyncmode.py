@@ -13,13 +13,13 @@ world:
   agents: {{count: 3, placement: explicit, positions: [[10, 10], [15, 10], [20, 10]]}}
   tasks: {{count: 3, placement: explicit, positions: [[12, 30], [18, 30], [30, 10]]}}
 algorithm: {{protocol: "{protocol}", bundle_size: 1, mode: async, max_rounds: 30}}
-channel: {{range_m: 10, loss: {{model: {model}, p: {p}}}}}
+channel: {{range_m: 10, loss: {{model: none}}}}
 """
 
 
 @pytest.mark.parametrize("protocol", ["cbba", "ed-cbba", "ed-cbba-digest", "ed-cbba-stale"])
 def test_a_line_of_three_agrees_without_rounds(protocol):
-    run = run_one(RunSpec(scenario(LINE.format(protocol=protocol, model="none", p=0.0)), 0)).run
+    run = run_one(RunSpec(scenario(LINE.format(protocol=protocol)), 0)).run
     assert run["converged"] and run["conflicts"] == 0
     assert run["assigned_tasks"] == 3
     # Agreement takes a few message times, not rounds: frames are milliseconds long.
@@ -28,7 +28,7 @@ def test_a_line_of_three_agrees_without_rounds(protocol):
 
 
 def test_quiet_rule_in_time():
-    text = LINE.format(protocol="ed-cbba", model="none", p=0.0).replace(
+    text = LINE.format(protocol="ed-cbba").replace(
         "max_rounds: 30", "max_rounds: 30, quiet_rounds: 5, round_s: 2.0"
     )
     run = run_one(RunSpec(scenario(text), 0)).run
