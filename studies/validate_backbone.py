@@ -25,13 +25,15 @@ TEMPLATE = """
 seed: 2026
 world: {{agents: {{count: {n_agents}, placement: chained, link_range_m: 10}}, tasks: {{count: {n_tasks}}}}}
 algorithm: {{protocol: {protocol}, bundle_size: {k}}}
-channel: {{range_m: 10, loss: {{model: {loss}, p: {p}}}}}
+channel: {{range_m: 10, loss: {loss}}}
 """
 
 
 def _spec(protocol, k, n_agents, n_tasks, replicate, loss="none", p=0.0) -> RunSpec:
+    # Bernoulli's p only with Bernoulli loss: a key the loss model does not read is an error.
+    section = f"{{model: {loss}, p: {p}}}" if loss == "bernoulli" else f"{{model: {loss}}}"
     text = TEMPLATE.format(
-        protocol=protocol, k=k, n_agents=n_agents, n_tasks=n_tasks, loss=loss, p=p
+        protocol=protocol, k=k, n_agents=n_agents, n_tasks=n_tasks, loss=section
     )
     return RunSpec(parse_scenario(text), replicate)
 
