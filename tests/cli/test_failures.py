@@ -312,7 +312,7 @@ def _interrupt(path: Path, out: Path, send, *backend: str) -> tuple[int, str, li
     workers = _descendants(proc.pid)
     send(proc)
     _, stderr = proc.communicate(timeout=60)
-    deadline = time.monotonic() + 5
+    deadline = time.monotonic() + 15  # generous: a loaded machine reaps slowly
     while any(_running(pid) for pid in workers) and time.monotonic() < deadline:
         time.sleep(0.05)
     return proc.returncode, stderr, [pid for pid in workers if _running(pid)]
