@@ -23,7 +23,9 @@ from edcbba.scenario import parse_scenario
 
 TEMPLATE = """
 seed: 2026
-world: {{agents: {{count: {n_agents}, placement: chained, link_range_m: 10}}, tasks: {{count: {n_tasks}}}}}
+world:
+  agents: {{count: {n_agents}, placement: chained, link_range_m: 10}}
+  tasks: {{count: {n_tasks}}}
 algorithm: {{protocol: {protocol}, bundle_size: {k}}}
 channel: {{range_m: 10, loss: {loss}}}
 """
@@ -113,7 +115,9 @@ def main() -> None:
             f"{max(r['ratio_bound'] for r in sel):11.2f}"
         )
     print()
-    print("Bernoulli loss p = 0.3, N_a = 20, K = 3, 60 tasks, chained 10 m, quiet rule (N_a rounds)")
+    print(
+        "Bernoulli loss p = 0.3, N_a = 20, K = 3, 60 tasks, chained 10 m, quiet rule (N_a rounds)"
+    )
     for protocol in ("cbba", "ed-cbba"):
         sel = [r for r in lossy if r["protocol"] == protocol]
         conv = [r for r in sel if r["converged"]]
