@@ -25,10 +25,36 @@ _EXPORTS = {
     "expand": "edcbba.experiment",
 }
 
-__all__ = sorted(_EXPORTS)
+__all__ = sorted([*_EXPORTS, "__version__"])
+
+#: The version, read on first use of ``edcbba.__version__`` and kept.
+_version: str | None = None
+
+
+def _read_version() -> str:
+    """The installed distribution's version, else the one in the source tree's pyproject."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("edcbba")
+    except PackageNotFoundError:
+        pass
+    import tomllib
+    from pathlib import Path
+
+    try:
+        with (Path(__file__).parents[1] / "pyproject.toml").open("rb") as handle:
+            return str(tomllib.load(handle)["project"]["version"])
+    except (OSError, KeyError, tomllib.TOMLDecodeError):
+        return "unknown"
 
 
 def __getattr__(name: str) -> Any:
+    global _version
+    if name == "__version__":
+        if _version is None:
+            _version = _read_version()
+        return _version
     if name in _EXPORTS:
         return getattr(importlib.import_module(_EXPORTS[name]), name)
     raise AttributeError(f"module 'edcbba' has no attribute {name!r}")

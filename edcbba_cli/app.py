@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import typer
 
+import edcbba
 from edcbba_cli.batch import run
 from edcbba_cli.report import report
 from edcbba_cli.scenarios import protocols, validate
@@ -14,6 +15,27 @@ app = typer.Typer(
     no_args_is_help=True,
     help="Simulate CBBA and ED-CBBA task allocation over a radio network.",
 )
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        typer.echo(f"edcbba {edcbba.__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    version: bool = typer.Option(
+        False,
+        "--version",
+        callback=_print_version,
+        is_eager=True,
+        help="print the version and exit",
+    ),
+) -> None:
+    """Simulate CBBA and ED-CBBA task allocation over a radio network."""
+
+
 # In the order ``edcbba --help`` lists them.
 for command in (validate, run, protocols, report, show):
     app.command()(command)

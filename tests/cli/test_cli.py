@@ -156,6 +156,16 @@ def test_app_lists_its_commands_in_order():
     assert result.exit_code == 0 and "Simulate CBBA and ED-CBBA" in result.output
 
 
+def test_version_option_prints_the_version_and_exits_0():
+    from edcbba import __version__
+
+    result = CliRunner().invoke(app, ["--version"])
+    assert result.exit_code == 0
+    assert result.output == f"edcbba {__version__}\n"
+    # Eager: it answers before any command or argument is looked at.
+    assert CliRunner().invoke(app, ["--version", "run"]).exit_code == 0
+
+
 # Runs the app with matplotlib and scipy made unimportable, as without the plot extra.
 WITHOUT_PLOT = """
 import sys
