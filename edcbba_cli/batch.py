@@ -8,7 +8,6 @@ SIGTERM or SIGHUP: workers stopped, what was stored kept; the same command resum
 from __future__ import annotations
 
 import time
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -22,7 +21,8 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
-from edcbba.experiment import Executor, chunked, default_workers, expand, make_executor
+from edcbba.batch import StoreWriteFailed, WorkersStopped, open_batch, run_batch
+from edcbba.experiment import Executor, default_workers, expand, make_executor
 from edcbba.scenario import ScenarioError, load_scenario
 from edcbba.store import ResultsStore, StoreConflict
 from edcbba_cli.interrupts import Interrupts
@@ -31,7 +31,7 @@ from edcbba_cli.preflight import check_out_folder, check_scheduler, describe
 from edcbba_cli.summary import summary_table
 
 if TYPE_CHECKING:
-    from edcbba.run import RunSpec
+    from edcbba.run import RunResult, RunSpec
 
 
 def run(
@@ -121,13 +121,12 @@ def _batch(
 def _open(store: ResultsStore, specs: list[RunSpec], force: bool, out_dir: Path) -> list[RunSpec]:
     """Open the folder, check its parts (quarantining the damaged); the runs still to do."""
     try:
-        store.open(force=force)
-        checked = store.verify()
-        stored = store.completed_ids()
+        pending = open_batch(store, specs, force)
     except StoreConflict as exc:
         fail(str(exc))
     except OSError as exc:
         fail(f"--out = {str(out_dir)!r}: cannot write there: {describe(exc)}")
+    checked = pending.checked
     if checked.quarantined:
         errors.print(
             f"quarantined {len(checked.quarantined)} damaged or unfinished part file(s) to "
@@ -137,10 +136,9 @@ def _open(store: ResultsStore, specs: list[RunSpec], force: bool, out_dir: Path)
             highlight=False,
             soft_wrap=True,
         )
-    todo = [spec for spec in specs if spec.run_id not in stored]
-    if stored:
-        console.print(f"resuming: {len(specs) - len(todo)} of {len(specs)} runs already stored")
-    return todo
+    if pending.stored:
+        console.print(f"resuming: {pending.stored} of {len(specs)} runs already stored")
+    return pending.todo
 
 
 def _executor(n_workers: int, scheduler: str | None) -> Executor:
@@ -188,31 +186,29 @@ def _execute(
     """
     progress = _progress(quiet)
     failed = 0
+
+    def advance(results: list[RunResult]) -> None:
+        nonlocal failed
+        failed += sum(1 for r in results if r.run.get("error"))
+        done = progress.tasks[bar].completed + len(results)
+        rate = done / max(time.perf_counter() - started, 1e-9)
+        progress.update(bar, advance=len(results), failed=failed, rate=f"{rate:.1f}")
+
     try:
         with progress:
             bar = progress.add_task(name, total=len(todo), failed=0, rate="-")
-            batches = executor.run(chunked(todo, executor.workers))
-            while True:
-                try:
-                    results = next(batches, None)
-                except (BrokenProcessPool, OSError) as exc:
-                    return "workers", f"the workers stopped ({type(exc).__name__}: {exc}); " + (
-                        "the runs stored so far are kept: run the same command again to resume"
-                    )
-                if results is None:
-                    return "done", ""
-                try:
-                    with signals.deferred():
-                        store.write_chunk(results)
-                except OSError as exc:
-                    return "storage", (
-                        f"cannot store results in {store.dir}: {describe(exc)}; the runs stored "
-                        "before are kept: fix this and run the same command again to resume"
-                    )
-                failed += sum(1 for r in results if r.run.get("error"))
-                done = progress.tasks[bar].completed + len(results)
-                rate = done / max(time.perf_counter() - started, 1e-9)
-                progress.update(bar, advance=len(results), failed=failed, rate=f"{rate:.1f}")
+            try:
+                run_batch(todo, store, executor, on_chunk=advance, write_guard=signals.deferred)
+            except WorkersStopped as exc:
+                return "workers", f"the workers stopped ({exc}); " + (
+                    "the runs stored so far are kept: run the same command again to resume"
+                )
+            except StoreWriteFailed as exc:
+                return "storage", (
+                    f"cannot store results in {store.dir}: {describe(exc.error)}; the runs stored "
+                    "before are kept: fix this and run the same command again to resume"
+                )
+            return "done", ""
     except KeyboardInterrupt:
         signals.stop_now()
         return "interrupted", ""
