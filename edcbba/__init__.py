@@ -23,6 +23,9 @@ _EXPORTS = {
     "load_scenario": "edcbba.scenario",
     "parse_scenario": "edcbba.scenario",
     "expand": "edcbba.experiment",
+    "run_scenario": "edcbba.api",
+    "Results": "edcbba.results",
+    "load_results": "edcbba.results",
 }
 
 __all__ = sorted([*_EXPORTS, "__version__"])
