@@ -6,6 +6,7 @@ import typer
 
 import edcbba
 from edcbba_cli.batch import run
+from edcbba_cli.compare import compare
 from edcbba_cli.report import report
 from edcbba_cli.scenarios import protocols, validate
 from edcbba_cli.show import show
@@ -37,7 +38,7 @@ def _options(
 
 
 # In the order ``edcbba --help`` lists them.
-for command in (validate, run, protocols, report, show):
+for command in (validate, run, protocols, report, compare, show):
     app.command()(command)
 
 
