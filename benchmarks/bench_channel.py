@@ -6,7 +6,8 @@ Wi-Fi preset's 51.5 m range (hidden terminals, spatial reuse). Traffic: each nod
 sends Poisson 100-byte messages at 20 per second ("poisson") or is saturated (sends
 again as soon as its radio is idle). Channel: the wifi-6mbps preset (802.11 DCF,
 SINR reception, log-distance) and the same with unit-disk reception.
-Usage: python benchmarks/bench_channel.py [--sim-s SECONDS]
+With --trace every frame's outcome at every node is kept (`netsim.trace.FrameTrace`).
+Usage: python benchmarks/bench_channel.py [--sim-s SECONDS] [--trace]
 """
 
 from __future__ import annotations
@@ -19,9 +20,10 @@ import numpy as np
 import simpy
 
 from netsim import Medium, channel_config_from_mapping
+from netsim.trace import FrameTrace
 
 
-def run(n, layout, traffic, reception, sim_s, seed=1):
+def run(n, layout, traffic, reception, sim_s, seed=1, trace=False):
     mapping = {"preset": "wifi-6mbps"}
     if reception != "sinr":
         mapping["reception"] = reception
@@ -30,7 +32,8 @@ def run(n, layout, traffic, reception, sim_s, seed=1):
     side = 5.0 if layout == "in range" else 51.46 * math.sqrt(math.pi * n / 10.0)
     positions = rng.uniform(0.0, side, (n, 2))
     env = simpy.Environment()
-    medium = Medium(env, config, positions, np.random.default_rng(seed))
+    observer = FrameTrace(n) if trace else None
+    medium = Medium(env, config, positions, np.random.default_rng(seed), observer=observer)
     traffic_rng = np.random.default_rng(seed + 1)
 
     def saturated(node):
@@ -59,6 +62,7 @@ def run(n, layout, traffic, reception, sim_s, seed=1):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--sim-s", type=float, default=0.5)
+    parser.add_argument("--trace", action="store_true", help="keep a frame trace")
     args = parser.parse_args()
     print(f"{'nodes':>5} {'layout':10} {'traffic':10} {'rx':9} {'deliv/s':>9} "
           f"{'frames/s':>9} {'busy':>5} {'wall s':>7}")
@@ -67,7 +71,7 @@ def main() -> None:
             for traffic in ("poisson", "saturated"):
                 for reception in ("sinr", "unit_disk"):
                     sim_s = args.sim_s if traffic == "saturated" else 4 * args.sim_s
-                    dps, fps, c, wall = run(n, layout, traffic, reception, sim_s)
+                    dps, fps, c, wall = run(n, layout, traffic, reception, sim_s, trace=args.trace)
                     print(f"{n:5d} {layout:10} {traffic:10} {reception:9} {dps:9.0f} "
                           f"{fps:9.0f} {c['busy_fraction']:5.2f} {wall:7.2f}")
 

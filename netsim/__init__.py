@@ -10,7 +10,7 @@ node then sends with ``medium.radio(i).send(payload, size_bytes)``, waits with
 Modules: `netsim.config` (validated settings) and `netsim.presets`; `netsim.medium`
 wires `netsim.topology`, `netsim.reception`, `netsim.mac`, `netsim.loss` and
 `netsim.phy` into a transmitter (`netsim.transmitter`) behind each `Radio`
-(`netsim.radio`).
+(`netsim.radio`); `netsim.trace` observes every frame when asked (`FrameTrace`).
 """
 
 from netsim.config import (
@@ -24,6 +24,7 @@ from netsim.config import (
 )
 from netsim.interface import Channel, Port
 from netsim.medium import ChannelCounters, Delivery, Medium, Radio
+from netsim.trace import FrameTrace, NoTrace
 
 __all__ = [
     "PRESETS",
@@ -32,9 +33,11 @@ __all__ = [
     "ChannelConfigError",
     "ChannelCounters",
     "Delivery",
+    "FrameTrace",
     "LossConfig",
     "MacConfig",
     "Medium",
+    "NoTrace",
     "PhyConfig",
     "Port",
     "Radio",

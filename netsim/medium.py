@@ -48,6 +48,7 @@ from netsim.loss import LOSSES
 from netsim.radio import ChannelCounters, Delivery, Meter, Radio, Transmitter
 from netsim.reception import RECEPTIONS
 from netsim.topology import Topology, pairwise_distances, validated_positions
+from netsim.trace import NoTrace, Observer
 from netsim.transmitter import ContentionTransmitter, DirectTransmitter
 
 __all__ = ["ChannelCounters", "Delivery", "Medium", "Radio"]
@@ -90,12 +91,16 @@ class Medium:
             fixed for the run.
         rng: Source of all randomness; the medium spawns its own child streams from
             it (see the module docstring) and never draws from `rng` itself.
+        observer: Told of every frame, its outcome at every node and the end of its
+            message (`netsim.trace.FrameTrace` keeps them); default `NoTrace`, which
+            does nothing. It never changes what the medium does.
 
     Attributes:
         env: The SimPy environment.
         config: The channel configuration.
         n_nodes: Number of nodes.
         counters: Running `ChannelCounters`; `counts` gives them as a plain dict.
+        observer: The frame observer the medium was built with.
 
     Raises:
         ValueError: If `positions_m` is not a finite ``(n, 2)`` array with n >= 1.
@@ -108,6 +113,7 @@ class Medium:
         config: ChannelConfig,
         positions_m: np.ndarray,
         rng: np.random.Generator,
+        observer: Observer | None = None,
     ) -> None:
         positions = validated_positions(positions_m)
         if not isinstance(rng, np.random.Generator):
@@ -117,6 +123,7 @@ class Medium:
         n = self.n_nodes = int(positions.shape[0])
         self._meter = Meter()
         self.counters = self._meter.counters
+        self.observer = observer if observer is not None else NoTrace()
 
         # One spawn call, children in a fixed order: per-sender streams first, the
         # link-state stream last, so adding a stream later means appending it.
@@ -136,12 +143,20 @@ class Medium:
         self._transmitter: Transmitter
         if default:
             self._transmitter = DirectTransmitter(
-                env, config, topology, loss, self._meter, self._deliver
+                env, config, topology, loss, self._meter, self._deliver, self.observer
             )
         else:
             assert streams is not None
             self._transmitter = ContentionTransmitter(
-                env, config, topology, reception, loss, streams[:n], self._meter, self._deliver
+                env,
+                config,
+                topology,
+                reception,
+                loss,
+                streams[:n],
+                self._meter,
+                self._deliver,
+                self.observer,
             )
 
     # Topology -------------------------------------------------------------------

@@ -51,6 +51,7 @@ class Frame:
         detect: Mask of the nodes whose carrier sense this frame makes busy.
         sensed: Carrier sense has counted this frame.
         ended: The frame has ended.
+        index: The frame's index in the run, as the medium's observer numbered it.
         intf: unit_disk: mask of the nodes this frame interferes at.
         power: sinr: received power at every node, in mW.
     """
@@ -58,6 +59,7 @@ class Frame:
     __slots__ = (
         "detect",
         "ended",
+        "index",
         "intf",
         "kept",
         "lockable",

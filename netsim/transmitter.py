@@ -30,6 +30,7 @@ if TYPE_CHECKING:
     from netsim.radio import Meter
     from netsim.reception import Reception
     from netsim.topology import Topology
+    from netsim.trace import Observer
 
 __all__ = ["ContentionTransmitter", "DirectTransmitter"]
 
@@ -47,6 +48,7 @@ class DirectTransmitter:
         loss: LossModel,
         meter: Meter,
         deliver: Deliver,
+        observer: Observer,
     ) -> None:
         self.env = env
         self.config = config
@@ -54,6 +56,7 @@ class DirectTransmitter:
         self._loss = loss
         self._meter = meter
         self._deliver = deliver
+        self._observer = observer
         self._tx_end_s = [0.0] * topology.n_nodes
 
     def send(self, sender: int, payload: object, size_bytes: int) -> None:
@@ -65,6 +68,8 @@ class DirectTransmitter:
         counters = self._meter.counters
         counters.transmissions += 1
         self._meter.frame(now, frame_size, airtime)
+        observer = self._observer
+        index = observer.frame(sender, True, now, airtime, frame_size, payload)
         if now + airtime > self._tx_end_s[sender]:
             self._tx_end_s[sender] = now + airtime
         topology = self._topology
@@ -76,7 +81,9 @@ class DirectTransmitter:
         neighbours = topology.neighbours[sender]
         receivers = self._loss.surviving(sender, neighbours)
         counters.drops_loss += neighbours.size - receivers.size
+        observer.settled_direct(index, neighbours, receivers)
         if receivers.size == 0:
+            observer.finished(index, None)
             return
 
         # airtime + delay is summed first so that, for the farthest receiver,
@@ -89,6 +96,7 @@ class DirectTransmitter:
         # carries its own exact arrival_s (the gap is at most range_m / c).
         frame_end = self.env.timeout(airtime + topology.max_delay_s[sender], value=deliveries)
         frame_end.callbacks.append(self._deliver)
+        observer.finished(index, frame_end)
 
     def when_idle(self, node: int) -> simpy.Event:
         """Return a timeout to the end of `node`'s last frame (now if none is on the air)."""
@@ -139,6 +147,7 @@ class ContentionTransmitter:
         mac_rngs: One MAC stream per node.
         meter: Where frames and drops are counted.
         deliver: Callback of the timeout that carries a message's deliveries.
+        observer: Told of every frame and its outcome (`netsim.trace`).
     """
 
     def __init__(
@@ -151,6 +160,7 @@ class ContentionTransmitter:
         mac_rngs: Sequence[np.random.Generator],
         meter: Meter,
         deliver: Deliver,
+        observer: Observer,
     ) -> None:
         n = topology.n_nodes
         self.env = env
@@ -160,6 +170,7 @@ class ContentionTransmitter:
         self._loss = loss
         self._meter = meter
         self._deliver = deliver
+        self._observer = observer
         self._mac = MACS[config.mac.kind](
             env, config.mac, mac_rngs, self._start_frame, self._give_up
         )
@@ -221,15 +232,18 @@ class ContentionTransmitter:
         message = st.head
         assert message is not None
         size = message.frames[message.next_frame]
-        if message.next_frame == 0:
+        first = message.next_frame == 0
+        if first:
             message.sent_s = now
             self._meter.counters.transmissions += 1
         message.next_frame += 1
         st.in_tx = True
         airtime = self.config.frame_airtime_s(size)
         self._meter.frame(now, size, airtime)
+        index = self._observer.frame(a, first, now, airtime, size, message.payload)
 
         frame = Frame(a, message, self._loss.kept(a))
+        frame.index = index
         self._reception.start(frame)
 
         sense = env.timeout(0.0)
@@ -254,6 +268,7 @@ class ContentionTransmitter:
         ok = self._reception.end(frame)
         status = frame.status
         self._loss.drop(frame.kept, ok, status)
+        self._observer.settled(frame.index, ok, status)
         if frame.sensed:
             self._mac.sense_off(frame.detect)
 
@@ -271,14 +286,15 @@ class ContentionTransmitter:
         if message.next_frame < len(message.frames):
             self._mac.begin(a, False)
             return
-        self._finish_message(a, message)
+        self._finish_message(a, message, frame.index)
         self._next_message(a)
 
-    def _finish_message(self, a: int, message: _Message) -> None:
+    def _finish_message(self, a: int, message: _Message, last: int) -> None:
         assert message.ok is not None and message.reason is not None
         self._meter.drops(message.reason[self._not_self[a]])
         receivers = np.flatnonzero(message.ok)
         if receivers.size == 0:
+            self._observer.finished(last, None)
             return
         now = self.env.now
         delays_s = self._topology.distances_m[a, receivers] / self.config.propagation_speed_mps
@@ -288,3 +304,4 @@ class ContentionTransmitter:
         )
         done = self.env.timeout(float(delays_s.max()), value=deliveries)
         done.callbacks.append(self._deliver)
+        self._observer.finished(last, done)
