@@ -17,18 +17,24 @@ from edcbba.core.state import NO_WINNER
 from edcbba.outcome import Outcome
 from edcbba.scenario import Scenario
 from edcbba.spec import RunSpec
+from edcbba.trace import frame_rows
 
 __all__ = ["RunResult", "failed_result", "measure", "spec_columns"]
 
 
 @dataclass
 class RunResult:
-    """The rows one run contributes to each results table."""
+    """The rows one run contributes to each results table.
+
+    ``frames`` holds tuples in `edcbba.schema` column order (one per frame and
+    receiver: many), empty unless the run was traced.
+    """
 
     run: dict[str, Any]
     assignments: list[dict[str, Any]] = field(default_factory=list)
     world: list[dict[str, Any]] = field(default_factory=list)
     rounds: list[dict[str, Any]] = field(default_factory=list)
+    frames: list[tuple[Any, ...]] = field(default_factory=list)
 
 
 def spec_columns(spec: RunSpec) -> dict[str, Any]:
@@ -177,4 +183,6 @@ def measure(spec: RunSpec, outcome: Outcome, wall_time_s: float | None = None) -
         }
         for r, entry in enumerate(outcome.log.entries)
     ]
-    return RunResult(row, assignments, world_rows, round_rows)
+    trace = outcome.trace
+    frames = frame_rows(run_id, trace) if trace is not None else []
+    return RunResult(row, assignments, world_rows, round_rows, frames)

@@ -19,7 +19,7 @@ from edcbba.core.score import TimeDiscountedReward, World
 from edcbba.core.state import AgentState, TeamState
 from edcbba.messages import MessageSizes
 from edcbba.protocols import Protocol
-from netsim import Port
+from netsim import FrameTrace, Port
 
 __all__ = ["Outcome", "RoundLog", "RunContext", "RunLog", "Sent", "Termination"]
 
@@ -145,6 +145,7 @@ class Outcome:
         channel: the medium's counters (`netsim.Medium.counts`).
         graph: the communication graph the medium used.
         sizes: the bytes of a full message and of a digest.
+        trace: the frame trace of a traced run, None otherwise.
     """
 
     world: World
@@ -153,3 +154,4 @@ class Outcome:
     channel: dict[str, float | int]
     graph: nx.Graph
     sizes: MessageSizes
+    trace: FrameTrace | None = None

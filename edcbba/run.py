@@ -28,8 +28,11 @@ __all__ = [
 ]
 
 
-def run_one(spec: RunSpec) -> RunResult:
-    """Simulate one run and measure it: every row it adds to the results tables."""
+def run_one(spec: RunSpec, trace: bool = False) -> RunResult:
+    """Simulate one run and measure it: every row it adds to the results tables.
+
+    With ``trace`` the result's ``frames`` holds a row per frame and receiver.
+    """
     started = time.perf_counter()
-    outcome = simulate(spec)
+    outcome = simulate(spec, trace)
     return measure(spec, outcome, wall_time_s=time.perf_counter() - started)

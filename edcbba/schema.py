@@ -135,6 +135,24 @@ TABLE_COLUMNS: dict[str, tuple[Column, ...]] = {
         ("digests", "Int64", "digest beacons sent in the round"),
         ("changed_agents", "Int64", "agents whose bids or winners changed (sync only)"),
     ),
+    # Present iff the batch ran with --trace; one row per frame and receiver.
+    "frames": _columns(
+        ("run_id", "string", "the run (frames.parquet: only in a batch run with --trace)"),
+        ("frame", "Int64", "frame sequence number in the run, in start order, from 0"),
+        ("message", "Int64", "message sequence number in the run (= frame unless fragmented)"),
+        ("t_start_s", "Float64", "simulated time the frame started, s"),
+        ("t_end_s", "Float64", "simulated time the frame ended (start + airtime), s"),
+        ("sender", "Int64", "sending agent"),
+        ("kind", "string", "full (state message) or digest (beacon)"),
+        ("bytes", "Int64", "on-air frame size, header included"),
+        ("receiver", "Int64", "receiving agent: every agent but the sender"),
+        (
+            "outcome",
+            "string",
+            "delivered, range, sensitivity, half_duplex, collision, sinr, loss, or "
+            "unfinished (the frame's message had not finished when the run ended)",
+        ),
+    ),
 }
 
 #: Every table of a results folder.
@@ -189,9 +207,7 @@ def main() -> None:
     path = Path(sys.argv[1])
     text = path.read_text(encoding="utf-8")
     begin, end = text.index(README_BEGIN), text.index(README_END)
-    path.write_text(
-        text[: begin + len(README_BEGIN)] + "\n" + block + text[end:], encoding="utf-8"
-    )
+    path.write_text(text[: begin + len(README_BEGIN)] + "\n" + block + text[end:], encoding="utf-8")
 
 
 if __name__ == "__main__":

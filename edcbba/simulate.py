@@ -18,8 +18,9 @@ from edcbba.outcome import Outcome, RunContext, RunLog, Termination
 from edcbba.protocols import make_protocol
 from edcbba.spec import RunSpec, replicate_streams
 from edcbba.sync import run_sync
+from edcbba.trace import run_trace
 from edcbba.world import make_world
-from netsim import Medium
+from netsim import FrameTrace, Medium
 
 __all__ = ["DRIVERS", "simulate"]
 
@@ -27,15 +28,24 @@ __all__ = ["DRIVERS", "simulate"]
 DRIVERS: dict[str, Callable[[RunContext], RunLog]] = {"sync": run_sync, "async": run_async}
 
 
-def simulate(spec: RunSpec) -> Outcome:
-    """Run the simulation of ``spec`` and return what it produced."""
+def simulate(spec: RunSpec, trace: bool | FrameTrace = False) -> Outcome:
+    """Run the simulation of ``spec`` and return what it produced.
+
+    Args:
+        spec: The run.
+        trace: Keep every frame's outcome at every agent (`edcbba.trace.run_trace`),
+            or the `FrameTrace` to fill in. Tracing never changes the run.
+    """
     sc = spec.scenario
     algo = sc.algorithm
     channel = sc.channel_config
     streams = replicate_streams(sc.seed, spec.replicate)
     world = make_world(sc.world, algo.discount_per_s, streams["agents"], streams["tasks"])
     env = simpy.Environment()
-    medium = Medium(env, channel, world.agent_positions_m, streams["channel"])
+    observer = trace if isinstance(trace, FrameTrace) else None
+    if trace is True:
+        observer = run_trace(world.n_agents)
+    medium = Medium(env, channel, world.agent_positions_m, streams["channel"], observer)
     protocol = make_protocol(algo.protocol, algo.params)
     # Full messages are sized with the neighbour bitmap whenever the protocol prunes
     # relays in sync mode, in either mode, so that both modes report the same size.
@@ -60,4 +70,4 @@ def simulate(spec: RunSpec) -> Outcome:
         frame_s=medium.airtime_s(sizes.full) + channel.range_m / channel.propagation_speed_mps,
     )
     log = DRIVERS[algo.mode](ctx)
-    return Outcome(world, ctx.team.agents, log, medium.counts(), medium.graph(), sizes)
+    return Outcome(world, ctx.team.agents, log, medium.counts(), medium.graph(), sizes, observer)
