@@ -76,12 +76,12 @@ def same_world_runs(scenario: Scenario, point: int, replicate: int) -> dict[str,
     return outcomes
 
 
-def run_chunk(specs: Sequence[RunSpec]) -> list[RunResult]:
-    """Run each spec; a run that raises is returned as a failed result, not raised."""
+def run_chunk(specs: Sequence[RunSpec], trace: bool = False) -> list[RunResult]:
+    """Run each spec (traced if asked); a run that raises is returned as a failed result."""
     results = []
     for spec in specs:
         try:
-            results.append(run_one(spec))
+            results.append(run_one(spec, trace))
         except Exception as exc:  # noqa: BLE001 - recorded with the run, the batch goes on
             error = f"{type(exc).__name__}: {exc}"
             results.append(failed_result(spec, error, traceback.format_exc()))
@@ -99,8 +99,10 @@ class Executor(Protocol):
 
     workers: int
 
-    def run(self, chunks: Sequence[list[RunSpec]]) -> Iterator[list[RunResult]]:
-        """Yield the results of every chunk, in completion order."""
+    def run(
+        self, chunks: Sequence[list[RunSpec]], trace: bool = False
+    ) -> Iterator[list[RunResult]]:
+        """Yield the results of every chunk, in completion order (runs traced if asked)."""
         ...
 
     def close(self) -> None:
@@ -113,9 +115,11 @@ class InProcessExecutor:
 
     workers = 1
 
-    def run(self, chunks: Sequence[list[RunSpec]]) -> Iterator[list[RunResult]]:  # noqa: D102
+    def run(  # noqa: D102
+        self, chunks: Sequence[list[RunSpec]], trace: bool = False
+    ) -> Iterator[list[RunResult]]:
         for chunk in chunks:
-            yield run_chunk(chunk)
+            yield run_chunk(chunk, trace)
 
     def close(self) -> None:  # noqa: D102
         pass
@@ -155,12 +159,16 @@ class ProcessExecutor:
         self.workers = workers
         self._pool: ProcessPoolExecutor | None = None
 
-    def run(self, chunks: Sequence[list[RunSpec]]) -> Iterator[list[RunResult]]:  # noqa: D102
+    def run(  # noqa: D102
+        self, chunks: Sequence[list[RunSpec]], trace: bool = False
+    ) -> Iterator[list[RunResult]]:
         remaining = list(chunks)
         restarts = 0
         while remaining:
             self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_worker_signals)
-            futures = {self._pool.submit(run_chunk, chunk): n for n, chunk in enumerate(remaining)}
+            futures = {
+                self._pool.submit(run_chunk, chunk, trace): n for n, chunk in enumerate(remaining)
+            }
             done_ids: set[int] = set()
             finished_all = False
             try:
@@ -223,10 +231,12 @@ class DaskExecutor:
             self._client = Client(scheduler, timeout="3s")
         self.workers = max(1, len(self._client.scheduler_info().get("workers", {})) or workers)
 
-    def run(self, chunks: Sequence[list[RunSpec]]) -> Iterator[list[RunResult]]:  # noqa: D102
+    def run(  # noqa: D102
+        self, chunks: Sequence[list[RunSpec]], trace: bool = False
+    ) -> Iterator[list[RunResult]]:
         from dask.distributed import as_completed
 
-        futures = [self._client.submit(run_chunk, chunk, pure=False) for chunk in chunks]
+        futures = [self._client.submit(run_chunk, chunk, trace, pure=False) for chunk in chunks]
         try:
             for future in as_completed(futures):
                 yield future.result()

@@ -10,6 +10,7 @@ Layout of ``DIR``::
     assignments.parquet
     worlds.parquet
     rounds.parquet
+    frames.parquet       only after a traced batch (``--trace``): one row per frame and receiver
 
 Every file is written under a temporary name and renamed into place, so a reader (or a
 resumed batch) never sees half a file; files get the mode the umask gives (not
@@ -21,6 +22,12 @@ tables hold every stored run exactly once. Running the same scenario into the sa
 folder skips the run ids already stored; a run that failed is tried again. A different
 scenario is refused unless forced, in which case the old contents are moved aside, not
 deleted.
+
+A traced store (``trace=True``) writes a ``frames`` part with every chunk and counts a
+run as stored only in a chunk that has one, so resuming a batch with ``--trace`` in a
+folder first run without it runs the untraced runs again; an untraced store ignores
+the ``frames`` parts, and its consolidation removes a ``frames.parquet`` left there
+(the parts keep the rows).
 """
 
 from __future__ import annotations
@@ -46,7 +53,14 @@ import pandas as pd
 from edcbba.run import RunResult, RunSpec
 from edcbba.scenario import Scenario
 from edcbba.schema import ERROR_COLUMNS, RUN_DTYPES, TABLE_COLUMNS, table_columns
-from edcbba.store_check import TABLES, Chunk, Verified, chunk_manifest, part_entry, verify
+from edcbba.store_check import (
+    Chunk,
+    Verified,
+    chunk_manifest,
+    chunk_tables,
+    part_entry,
+    verify,
+)
 
 #: Column names of the fixed-column tables.
 COLUMNS = {name: table_columns(name) for name in TABLE_COLUMNS}
@@ -147,12 +161,19 @@ def atomic_write_parquet(path: Path, frame: pd.DataFrame) -> None:
     atomic_write_bytes(path, parquet_bytes(frame))
 
 
-def tables(results: Sequence[RunResult]) -> dict[str, pd.DataFrame]:
-    """The four tidy tables of some runs."""
+#: Column types of frames.parquet.
+FRAME_DTYPES = {c.name: c.dtype for c in TABLE_COLUMNS["frames"]}
+
+
+def tables(results: Sequence[RunResult], traced: bool = False) -> dict[str, pd.DataFrame]:
+    """The four tidy tables of some runs, and ``frames`` if they were traced."""
     frames = {"runs": normalise_runs(pd.DataFrame([r.run for r in results]))}
     for name in ("assignments", "worlds", "rounds"):
         rows = [row for r in results for row in getattr(r, "world" if name == "worlds" else name)]
         frames[name] = pd.DataFrame(rows, columns=COLUMNS[name])
+    if traced:
+        rows = [row for r in results for row in r.frames]
+        frames["frames"] = pd.DataFrame(rows, columns=COLUMNS["frames"]).astype(FRAME_DTYPES)
     return frames
 
 
@@ -173,11 +194,14 @@ def _differences(old: Any, new: Any, prefix: str = "") -> list[str]:
 class ResultsStore:
     """A results folder being written by one batch (the only writer)."""
 
-    def __init__(self, out_dir: str | Path, scenario: Scenario, scenario_text: str) -> None:
+    def __init__(
+        self, out_dir: str | Path, scenario: Scenario, scenario_text: str, trace: bool = False
+    ) -> None:
         self.dir = Path(out_dir)
         self.parts = self.dir / "parts"
         self.scenario = scenario
         self.scenario_text = scenario_text
+        self.trace = trace
 
     # Opening -----------------------------------------------------------------
 
@@ -238,6 +262,7 @@ class ResultsStore:
             "written_utc": datetime.now(UTC).isoformat(timespec="seconds"),
             "python": platform.python_version(),
             "resolved_scenario": _canonical(self.scenario),
+            "traced": self.trace,
         }
         if runs is not None:
             manifest.update(runs)
@@ -258,11 +283,11 @@ class ResultsStore:
             return
         checked = self._verified()  # before this chunk's files exist, so it is listed once
         chunk = uuid.uuid4().hex[:12]
-        frames = tables(results)
+        frames = tables(results, self.trace)
         entries: dict[str, dict[str, Any]] = {}
         written: list[Path] = []
         try:
-            for name in TABLES:
+            for name in chunk_tables(self.trace):
                 path = self.parts / f"{name}-{chunk}.parquet"
                 data = parquet_bytes(frames[name].assign(_part=chunk))
                 atomic_write_bytes(path, data)
@@ -277,7 +302,7 @@ class ResultsStore:
                 path.unlink(missing_ok=True)
             raise
         runs = {rid: entry["ok"] for rid, entry in manifest["runs"].items()}
-        files = {name: self.parts / entries[name]["file"] for name in TABLES}
+        files = {name: self.parts / entries[name]["file"] for name in entries}
         checked.chunks.append(Chunk(chunk, files, runs))
 
     # Reading -----------------------------------------------------------------
@@ -292,11 +317,16 @@ class ResultsStore:
             self.verify()
         return self._checked
 
+    def _usable(self) -> list[Chunk]:
+        """The checked chunks this store reads: all, or (traced) those with frames."""
+        chunks = self._verified().chunks
+        return [c for c in chunks if "frames" in c.files] if self.trace else chunks
+
     def _chosen(self) -> dict[str, str]:
         """Run id -> the chunk whose rows are kept: the first success, else the first failure."""
         chosen: dict[str, str] = {}
         failed: set[str] = set()
-        for chunk in sorted(self._verified().chunks, key=lambda c: c.id):
+        for chunk in sorted(self._usable(), key=lambda c: c.id):
             for rid, ok in chunk.runs.items():
                 if rid not in chosen or (ok and rid in failed):
                     chosen[rid] = chunk.id
@@ -307,7 +337,7 @@ class ResultsStore:
 
     def completed_ids(self) -> set[str]:
         """Run ids stored without error, in chunks that checked."""
-        return {rid for c in self._verified().chunks for rid, ok in c.runs.items() if ok}
+        return {rid for c in self._usable() for rid, ok in c.runs.items() if ok}
 
     def _read(self, name: str, chosen: dict[str, str], order: dict[str, int]) -> pd.DataFrame:
         """One table: the chosen chunk's rows of every planned run, in batch order."""
@@ -326,12 +356,16 @@ class ResultsStore:
         return frame.sort_values("_order", kind="stable").drop(columns="_order")
 
     def consolidate(self, specs: Sequence[RunSpec]) -> dict[str, pd.DataFrame]:
-        """Write the four tables from the checked parts, in batch order, one run once."""
+        """Write the four tables (and frames, traced) from the checked parts, in batch order."""
         order = {spec.run_id: spec.index for spec in specs}
         chosen = self._chosen()
         out = {"runs": normalise_runs(self._read("runs", chosen, order).reset_index(drop=True))}
-        for name in ("assignments", "worlds", "rounds"):
+        for name in ("assignments", "worlds", "rounds", *(("frames",) if self.trace else ())):
             out[name] = self._read(name, chosen, order).reset_index(drop=True)
+        if "frames" in out:
+            out["frames"] = out["frames"].astype(FRAME_DTYPES)
+        else:
+            (self.dir / "frames.parquet").unlink(missing_ok=True)
         for name, frame in out.items():
             atomic_write_parquet(self.dir / f"{name}.parquet", frame)
         n_failed = int(out["runs"]["error"].notna().sum()) if "error" in out["runs"] else 0

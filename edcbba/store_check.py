@@ -1,12 +1,12 @@
 """Which chunks of a results folder are stored, checked before they are trusted.
 
 A chunk is the group of files one ``write_chunk`` leaves in ``DIR/parts/``: one part per
-table (``runs``, ``assignments``, ``worlds``, ``rounds``) named ``TABLE-ID.parquet``, then,
-written last, its manifest ``chunk-ID.json``. The manifest lists each part's file name,
-size, SHA-256 and row count, and each run id with its row count in every table. A run
-counts as stored only when its chunk's manifest is there and every part it lists is
-there with that size and that hash: a part deleted, truncated or altered since makes
-the whole chunk damaged. A damaged chunk, or an unfinished one (parts without their
+table (``runs``, ``assignments``, ``worlds``, ``rounds``, and ``frames`` in a traced
+batch) named ``TABLE-ID.parquet``, then, written last, its manifest ``chunk-ID.json``.
+The manifest lists each part's file name, size, SHA-256 and row count, and each run id
+with its row count in every table of the chunk. A run counts as stored only when its
+chunk's manifest is there and every part it lists is there with that size and that
+hash: a part deleted, truncated or altered since makes the whole chunk damaged. A damaged chunk, or an unfinished one (parts without their
 manifest and without their runs part), is moved to ``DIR/quarantine/``; its runs are
 then not stored and the batch runs them again.
 
@@ -26,8 +26,17 @@ from typing import Any
 
 import pandas as pd
 
-#: The tables of a chunk, the runs part last.
+#: The tables of every chunk, the runs part last.
 TABLES = ("assignments", "worlds", "rounds", "runs")
+#: Tables a chunk holds only when its batch asked for them (``frames``: traced).
+OPTIONAL_TABLES = ("frames",)
+
+
+def chunk_tables(traced: bool) -> tuple[str, ...]:
+    """The tables a chunk is written with, in writing order, the runs part last."""
+    return (*TABLES[:-1], *(OPTIONAL_TABLES if traced else ()), TABLES[-1])
+
+
 MANIFEST_PREFIX = "chunk-"
 
 
@@ -75,7 +84,7 @@ def chunk_manifest(chunk: str, entries: dict[str, dict[str, Any]], frames: dict[
     per_run: dict[str, dict[str, Any]] = {
         rid: {"ok": not bad} for rid, bad in zip(runs["run_id"], failed, strict=True)
     }
-    for table in TABLES[:-1]:
+    for table in (t for t in entries if t != "runs"):
         counts = frames[table]["run_id"].value_counts() if len(frames[table]) else {}
         for rid, entry in per_run.items():
             entry[table] = int(counts.get(rid, 0))
@@ -92,7 +101,7 @@ def _group(parts: Path) -> dict[str, dict[str, Path]]:
         kind, _, chunk = stem.partition("-")
         if suffix == "json" and path.name.startswith(MANIFEST_PREFIX):
             kind = "manifest"
-        elif suffix != "parquet" or kind not in TABLES:
+        elif suffix != "parquet" or kind not in (*TABLES, *OPTIONAL_TABLES):
             kind, chunk = "other", path.name
         groups.setdefault(chunk, {})[kind] = path
     return groups
@@ -103,6 +112,7 @@ def _check_manifest(chunk: str, files: dict[str, Path]) -> tuple[Chunk | None, s
     try:
         manifest = json.loads(files["manifest"].read_text())
         parts = {table: manifest["parts"][table] for table in TABLES}
+        parts.update({t: manifest["parts"][t] for t in OPTIONAL_TABLES if t in manifest["parts"]})
         runs = {rid: bool(entry["ok"]) for rid, entry in manifest["runs"].items()}
     except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         return None, f"unreadable manifest ({type(exc).__name__})"

@@ -49,6 +49,9 @@ def run(
         False, "--force", help="if --out holds another scenario's runs, move them aside"
     ),
     quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
+    trace: bool = typer.Option(
+        False, "--trace", help="also write frames.parquet: every frame at every receiver"
+    ),
 ) -> None:
     """Run every replicate of every sweep point into a results folder; resumes if stopped.
 
@@ -57,7 +60,7 @@ def run(
     """
     with Interrupts() as signals:
         try:
-            code = _batch(scenario, out, workers, scheduler, force, quiet, signals)
+            code = _batch(scenario, out, workers, scheduler, force, quiet, signals, trace)
         except KeyboardInterrupt:
             signals.stop_now()
             code = _interrupted()
@@ -77,6 +80,7 @@ def _batch(
     force: bool,
     quiet: bool,
     signals: Interrupts,
+    trace: bool = False,
 ) -> int:
     """The batch, checks first; returns the exit code (bad input exits 2 from inside)."""
     try:
@@ -89,7 +93,7 @@ def _batch(
     n_workers = workers or default_workers()
     out_dir = out if out is not None else Path("results") / sc.name
     check_out_folder(out_dir)
-    store = ResultsStore(out_dir, sc, text)
+    store = ResultsStore(out_dir, sc, text, trace=trace)
     try:
         store.check()
     except StoreConflict as exc:
@@ -191,7 +195,7 @@ def _execute(
     try:
         with progress:
             bar = progress.add_task(name, total=len(todo), failed=0, rate="-")
-            batches = executor.run(chunked(todo, executor.workers))
+            batches = executor.run(chunked(todo, executor.workers), trace=store.trace)
             while True:
                 try:
                     results = next(batches, None)
