@@ -6,9 +6,10 @@ batch) named ``TABLE-ID.parquet``, then, written last, its manifest ``chunk-ID.j
 The manifest lists each part's file name, size, SHA-256 and row count, and each run id
 with its row count in every table of the chunk. A run counts as stored only when its
 chunk's manifest is there and every part it lists is there with that size and that
-hash: a part deleted, truncated or altered since makes the whole chunk damaged. A damaged chunk, or an unfinished one (parts without their
-manifest and without their runs part), is moved to ``DIR/quarantine/``; its runs are
-then not stored and the batch runs them again.
+hash: a part deleted, truncated or altered since makes the whole chunk damaged. A
+damaged chunk, or an unfinished one (parts without their manifest and without their
+runs part), is moved to ``DIR/quarantine/``; its runs are then not stored and the
+batch runs them again.
 
 Folders written before chunk manifests existed hold chunks whose runs part was written
 last: such a chunk is accepted when its four parts are there and read whole, and every
