@@ -8,6 +8,7 @@ from edcbba_cli.batch import run
 from edcbba_cli.report import report
 from edcbba_cli.scenarios import protocols, validate
 from edcbba_cli.show import show
+from edcbba_cli.trace import trace
 
 app = typer.Typer(
     add_completion=False,
@@ -15,7 +16,7 @@ app = typer.Typer(
     help="Simulate CBBA and ED-CBBA task allocation over a radio network.",
 )
 # In the order ``edcbba --help`` lists them.
-for command in (validate, run, protocols, report, show):
+for command in (validate, run, protocols, report, show, trace):
     app.command()(command)
 
 
