@@ -72,17 +72,30 @@ def frame_rows(run_id: str, trace: FrameTrace) -> list[tuple[Any, ...]]:
     One row per frame and receiver other than the sender, in frame order then receiver
     order; ``outcome`` named as in `netsim.trace.OUTCOMES`.
     """
-    records = trace.records()
+    frames = trace.frames()
     kinds = trace.info()
-    columns = (
-        records["frame"].tolist(),
-        records["message"].tolist(),
-        records["t_start_s"].tolist(),
-        records["t_end_s"].tolist(),
-        records["sender"].tolist(),
-        [kinds[f] for f in records["frame"].tolist()],
-        records["bytes"].tolist(),
-        records["receiver"].tolist(),
-        [OUTCOMES[code] for code in records["outcome"].tolist()],
+    # One tuple of a frame's values, shared by its rows: a row adds only its receiver
+    # and outcome (small ints and interned names), not new number objects.
+    prefix = list(
+        zip(
+            frames["frame"].tolist(),
+            frames["message"].tolist(),
+            frames["t_start_s"].tolist(),
+            frames["t_end_s"].tolist(),
+            frames["sender"].tolist(),
+            kinds,
+            frames["bytes"].tolist(),
+            strict=True,
+        )
     )
-    return [(run_id, *row) for row in zip(*columns, strict=True)]
+    outcomes = trace.outcomes()
+    rows = []
+    for values in prefix:
+        frame, sender = values[0], values[4]
+        codes = outcomes[frame].tolist()
+        rows += [
+            (run_id, *values, receiver, OUTCOMES[code])
+            for receiver, code in enumerate(codes)
+            if receiver != sender
+        ]
+    return rows
