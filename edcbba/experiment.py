@@ -81,7 +81,8 @@ def run_chunk(specs: Sequence[RunSpec], trace: bool = False) -> list[RunResult]:
     results = []
     for spec in specs:
         try:
-            results.append(run_one(spec, trace))
+            # Untraced, the call is run_one(spec) as before (tests replace run_one).
+            results.append(run_one(spec, trace=True) if trace else run_one(spec))
         except Exception as exc:  # noqa: BLE001 - recorded with the run, the batch goes on
             error = f"{type(exc).__name__}: {exc}"
             results.append(failed_result(spec, error, traceback.format_exc()))
