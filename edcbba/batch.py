@@ -92,7 +92,7 @@ def run_batch(
         StoreWriteFailed: a chunk could not be written; the chunks before it are kept.
     """
     failed = 0
-    batches = executor.run(chunked(specs, executor.workers))
+    batches = executor.run(chunked(specs, executor.workers), trace=store.trace)
     while True:
         try:
             results = next(batches, None)

@@ -1,4 +1,4 @@
-"""A results folder's four tables in memory: :class:`Results` and :func:`load_results`."""
+"""A results folder's tables in memory: :class:`Results` and :func:`load_results`."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from edcbba.schema import TABLES
+from edcbba.schema import OPTIONAL_TABLES, TABLES
 
 
 @dataclass(frozen=True, eq=False)
@@ -21,6 +21,8 @@ class Results:
         worlds: one row per agent and task position.
         rounds: one row per round of each run.
         folder: the results folder, or None when the runs went to a temporary one.
+        frames: one row per frame and receiver, for a batch run with ``--trace``;
+            None otherwise.
     """
 
     runs: pd.DataFrame
@@ -28,6 +30,7 @@ class Results:
     worlds: pd.DataFrame
     rounds: pd.DataFrame
     folder: Path | None = None
+    frames: pd.DataFrame | None = None
 
     def compare(
         self,
@@ -59,6 +62,8 @@ def load_results(folder: str | Path) -> Results:
     frames = {}
     for name in TABLES:
         table = path / f"{name}.parquet"
+        if name in OPTIONAL_TABLES and not table.is_file():
+            continue
         if not table.is_file():
             raise ValueError(
                 f"{path}: not a results folder (no {table.name}); give a folder written by "

@@ -10,6 +10,7 @@ from edcbba_cli.compare import compare
 from edcbba_cli.report import report
 from edcbba_cli.scenarios import protocols, validate
 from edcbba_cli.show import show
+from edcbba_cli.trace import trace
 
 app = typer.Typer(
     add_completion=False,
@@ -38,7 +39,7 @@ def _options(
 
 
 # In the order ``edcbba --help`` lists them.
-for command in (validate, run, protocols, report, compare, show):
+for command in (validate, run, protocols, report, compare, show, trace):
     app.command()(command)
 
 

@@ -12,7 +12,7 @@ import yaml
 
 import edcbba
 from edcbba.scenario import ScenarioError
-from edcbba.schema import TABLES
+from edcbba.schema import OPTIONAL_TABLES, TABLES
 
 TEXT = """
 name: api
@@ -29,7 +29,8 @@ sweep:
 
 
 def same_tables(results, folder: Path) -> None:
-    for name in TABLES:
+    assert results.frames is None and not (folder / "frames.parquet").exists()
+    for name in (t for t in TABLES if t not in OPTIONAL_TABLES):
         got, want = getattr(results, name), pd.read_parquet(folder / f"{name}.parquet")
         if name == "runs":
             got, want = got.drop(columns="wall_time_s"), want.drop(columns="wall_time_s")
