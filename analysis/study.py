@@ -2,36 +2,25 @@
 
 The x axis is the first swept key other than the protocol; a second one, if any, gives
 one figure per value. Each protocol is a line; every point is a mean over replicates
-with a 95% confidence interval (Student t for means, Wilson for rates).
+with a 95% confidence interval (Student t for means, Wilson for rates). A sweep over the
+protocol alone gets one bar per protocol. The figures are :mod:`analysis.study_figures`.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
+from scipy import stats
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from scipy import stats  # noqa: E402
-
-from analysis.results import (  # noqa: E402
+from analysis.results import (
     allocation_signature,
     markdown_table,
     open_report,
     reduction_percent,
 )
-
-METRICS = [
-    ("converged", "runs converged (%)", "rate"),
-    ("convergence_time_s", "time to agreement (s)", "mean"),
-    ("broadcasts", "full broadcasts to agreement", "mean"),
-    ("broadcasts_total", "full broadcasts to termination", "mean"),
-    ("bytes_sent_total", "bytes sent to termination", "mean"),
-    ("score_ratio", "total score / lossless run's", "mean"),
-]
+from analysis.study_figures import METRICS, key_label, plot_study
 
 
 def mean_ci(values: pd.Series) -> tuple[float, float]:
@@ -91,6 +80,7 @@ def summary(runs: pd.DataFrame, x: str | None, facet: str | None) -> pd.DataFram
         ok = group["converged"].astype(bool)
         rate, low, high = wilson(int(ok.sum()), len(group))
         row.update(runs=len(group), converged=100 * rate, conv_low=100 * low, conv_high=100 * high)
+        row["agreed"] = int(ok.sum())
         for metric, _, _ in METRICS[1:]:
             source = group[ok] if metric in ("convergence_time_s", "broadcasts") else group
             row[metric], row[f"{metric}_ci"] = mean_ci(source[metric])
@@ -154,34 +144,6 @@ def versus_baseline(
     return pd.DataFrame(rows)
 
 
-def _plot(table: pd.DataFrame, x: str, title: str, path: Path) -> None:
-    fig, axes = plt.subplots(2, 3, figsize=(15, 8), constrained_layout=True)
-    for ax, (metric, label, kind) in zip(axes.flat, METRICS, strict=True):
-        if kind == "mean" and table[metric].isna().all():
-            ax.text(0.5, 0.5, f"{label}:\nnot measured in this sweep", ha="center",
-                    va="center", transform=ax.transAxes)  # fmt: skip
-            ax.set_axis_off()
-            continue
-        for protocol, by_p in table.groupby("protocol", sort=False):
-            xs = by_p[x].astype(float) if by_p[x].dtype != object else by_p[x]
-            if kind == "rate":
-                # Clipped: at a rate of 0 or 1 rounding can put the bound a hair inside.
-                lo = (by_p["converged"] - by_p["conv_low"]).clip(lower=0)
-                hi = (by_p["conv_high"] - by_p["converged"]).clip(lower=0)
-                ax.errorbar(xs, by_p["converged"], yerr=[lo, hi], marker="o", capsize=3,
-                            label=protocol)  # fmt: skip
-            else:
-                ax.errorbar(xs, by_p[metric], yerr=by_p[f"{metric}_ci"], marker="o", capsize=3,
-                            label=protocol)  # fmt: skip
-        ax.set_xlabel(x)
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes.flat[0].legend(fontsize=7)
-    fig.suptitle(title + " (means with 95% confidence intervals)")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
 def write_study_report(folder: str | Path, out: str | Path | None = None) -> Path:
     """Figures and REPORT.md for a protocol comparison; returns the report's path."""
     results, out_dir, figures = open_report(folder, out)
@@ -193,19 +155,23 @@ def write_study_report(folder: str | Path, out: str | Path | None = None) -> Pat
     table = summary(runs, x, facet)
     name = results.manifest.get("scenario", results.folder.name)
     drawn = []
-    if x is not None:
-        for value, by_f in table.groupby(facet, sort=False) if facet else [(None, table)]:
-            stem = f"study_{facet}={value}" if facet else "study"
-            path = figures / f"{stem.replace('/', '_')}.png"
-            _plot(by_f, x, f"{name}" + (f", {facet} = {value}" if facet else ""), path)
-            drawn.append(path.name)
+    for value, by_f in table.groupby(facet, sort=False) if facet else [(None, table)]:
+        stem = f"study_{facet}={value}" if facet else "study"
+        path = figures / f"{stem.replace('/', '_')}.png"
+        subtitle = f", {key_label(facet)} = {value}" if facet else ""
+        plot_study(by_f, x, f"{name}{subtitle}", path)
+        drawn.append(path.name)
     shown = table[
-        [c for c in table.columns if not c.endswith("_ci") and c not in ("conv_low", "conv_high")]
+        [
+            c for c in table.columns
+            if not c.endswith("_ci") and c not in ("conv_low", "conv_high", "agreed")
+        ]  # fmt: skip
     ]
     lines = [
         f"# Protocol comparison: `{name}`",
         "",
-        f"{len(runs)} runs; x axis `{x}`" + (f", one figure per `{facet}`" if facet else "")
+        f"{len(runs)} runs; " + (f"x axis `{x}`" if x else "one bar per protocol")
+        + (f", one figure per `{facet}`" if facet else "")
         + ". Means over the replicates of each cell; rounds and broadcasts to agreement over "
         "the runs that agreed. Full broadcasts carry (y, z, s); digests are counted apart "
         "and included in bytes.",

@@ -107,3 +107,53 @@ def test_report_when_no_baseline_run_of_a_cell_agreed(loss_study, tmp_path):
     assert math.isnan(table.loc[0.3, "time_ratio"])
     assert not math.isnan(table.loc[0.3, "full_fewer_total_pct"])
     assert not math.isnan(table.loc[0.0, "full_fewer_to_agreement_pct"])
+
+
+@pytest.fixture(scope="module")
+def protocol_study(tmp_path_factory):
+    """A sweep over the protocol alone, on a lossy channel (not the paper's setting)."""
+    root = tmp_path_factory.mktemp("protocols")
+    path = root / "p.yaml"
+    path.write_text(
+        """
+name: protocols-only
+seed: 3
+replicates: 3
+world: {agents: {count: 6, placement: chained}, tasks: {count: 10}}
+algorithm: {protocol: cbba, bundle_size: 2, max_rounds: 300}
+channel: {range_m: 10, loss: {model: bernoulli, p: 0.1}}
+sweep:
+  algorithm.protocol: [cbba, ed-cbba, ed-cbba-digest]
+"""
+    )
+    out = root / "out"
+    proc = subprocess.run(
+        [sys.executable, "-m", "edcbba", "run", str(path), "--out", str(out), "--quiet"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    return out
+
+
+def test_protocol_only_report_has_bars(protocol_study, tmp_path):
+    report = write_study_report(protocol_study, tmp_path).read_text()
+    assert "None" not in report
+    assert "one bar per protocol" in report
+    figures = sorted((tmp_path / "figures").glob("*.png"))
+    assert [f.name for f in figures] == ["study.png"]
+    assert "![study.png](figures/study.png)" in report
+
+
+def test_line_report_names_its_axis_and_keeps_its_figure(loss_study, tmp_path):
+    report = write_study_report(loss_study.folder, tmp_path).read_text()
+    assert "x axis `channel.loss.p`" in report
+    assert (tmp_path / "figures" / "study.png").exists()
+
+
+def test_key_labels():
+    from analysis.study_figures import key_label
+
+    assert key_label("channel.loss.p") == "loss probability p"
+    assert key_label("world.agents.count") == "agents N_a"
+    assert key_label("algorithm.bundle_size") == "bundle size K"
+    assert key_label("channel.mac.cw_min") == "cw min"
