@@ -1,4 +1,4 @@
-"""A picture of one run, as the ED-CBBA paper's Fig. 1 draws it, plus its broadcasts."""
+"""A picture of one run, as the ED-CBBA paper's Fig. 1 draws it, plus its sends per round."""
 
 from __future__ import annotations
 
@@ -12,6 +12,38 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
+def protocol_colors(protocols: Sequence[str]) -> dict[str, tuple]:
+    """One tab10 colour per protocol, in the order given (the sweep's)."""
+    cmap = plt.get_cmap("tab10")
+    return {p: cmap(i % 10) for i, p in enumerate(dict.fromkeys(protocols))}
+
+
+def _draw_map(ax, agents_m, tasks_m, links, paths, color, paths_by: str, area_m) -> None:
+    """Links, paths (in the colour of the protocol that made them), tasks and agents."""
+    for a, b in links:
+        ax.plot(*zip(agents_m[a], agents_m[b], strict=True), color="0.8", lw=0.8, zorder=1)
+    for agent, tasks in enumerate(paths):
+        if not tasks:
+            continue
+        route = np.vstack([agents_m[agent], tasks_m[list(tasks)]])
+        ax.plot(route[:, 0], route[:, 1], "-", color=color, lw=1.4, zorder=2)
+    ax.scatter(tasks_m[:, 0], tasks_m[:, 1], marker="s", s=22, color="0.35",
+               label="task", zorder=3)  # fmt: skip
+    ax.scatter(agents_m[:, 0], agents_m[:, 1], marker="^", s=40, color="black",
+               label="agent (UAV)", zorder=4)  # fmt: skip
+    ax.plot([], [], color="0.8", label="communication link")
+    ax.plot([], [], color=color, label=f"path ({paths_by})")
+    ax.set_xlim(0, area_m[0])
+    ax.set_ylim(0, area_m[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    # Below the map, so that it never covers an agent or a task.
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=4,
+              frameon=False)  # fmt: skip
+    ax.set_title("allocation", fontsize=10)
+
+
 def draw_allocation(
     agents_m: np.ndarray,
     tasks_m: np.ndarray,
@@ -21,52 +53,44 @@ def draw_allocation(
     title: str,
     path: str | Path,
     area_m: tuple[float, float] = (100.0, 100.0),
+    digests_per_round: Mapping[str, Sequence[int]] | None = None,
 ) -> None:
-    """Agents, tasks, communication links and each agent's path; broadcasts per round.
+    """Agents, tasks, communication links and each agent's path; sends per round.
+
+    Each protocol has one colour (tab10, in the order of ``broadcasts_per_round``):
+    its full broadcasts solid, its digests dashed; the paths are the first protocol's.
 
     Args:
         agents_m: (N_a, 2) agent start positions.
         tasks_m: (N_t, 2) task positions.
         links: pairs of agents in communication range.
-        paths: each agent's tasks in visiting order.
-        broadcasts_per_round: protocol name -> broadcasts in each round.
+        paths: each agent's tasks in visiting order (by the first protocol).
+        broadcasts_per_round: protocol name -> full broadcasts in each round.
         title: figure title.
         path: PNG file to write.
         area_m: the area's size, for the axes.
+        digests_per_round: protocol name -> digests in each round; protocols that sent
+            none are not drawn.
     """
     fig, (ax, bx) = plt.subplots(
-        1, 2, figsize=(12, 5.4), constrained_layout=True, gridspec_kw={"width_ratios": [1.1, 1]}
+        1, 2, figsize=(12, 5.8), constrained_layout=True, gridspec_kw={"width_ratios": [1.1, 1]}
     )
-    for a, b in links:
-        ax.plot(*zip(agents_m[a], agents_m[b], strict=True), color="0.75", lw=0.8, zorder=1)
-    colors = plt.cm.tab10(np.linspace(0, 1, 10))
-    for agent, tasks in enumerate(paths):
-        if not tasks:
-            continue
-        route = np.vstack([agents_m[agent], tasks_m[list(tasks)]])
-        ax.plot(route[:, 0], route[:, 1], "-", color=colors[agent % 10], lw=1.4, zorder=2)
-    ax.scatter(tasks_m[:, 0], tasks_m[:, 1], marker="s", s=22, color="tab:orange",
-               label="task", zorder=3)  # fmt: skip
-    ax.scatter(agents_m[:, 0], agents_m[:, 1], marker="^", s=40, color="black",
-               label="agent (UAV)", zorder=4)  # fmt: skip
-    ax.plot([], [], color="0.75", label="communication link")
-    ax.plot([], [], color=colors[0], label="assigned path")
-    ax.set_xlim(0, area_m[0])
-    ax.set_ylim(0, area_m[1])
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.legend(fontsize=8, loc="upper right")
-    ax.set_title("allocation", fontsize=10)
-    styles = {"cbba": ("tab:red", "-"), "ed-cbba": ("tab:blue", "-")}
+    colors = protocol_colors(list(broadcasts_per_round))
+    first = next(iter(colors), "")
+    _draw_map(ax, agents_m, tasks_m, links, paths, colors.get(first, "tab:blue"),
+              first.upper(), area_m)  # fmt: skip
     for protocol, counts in broadcasts_per_round.items():
-        color, style = styles.get(protocol, (None, "--"))
-        bx.step(range(len(counts)), counts, where="post", color=color, ls=style,
-                label=protocol.upper())  # fmt: skip
+        bx.step(range(len(counts)), counts, where="post", color=colors[protocol],
+                label=f"{protocol.upper()} full")  # fmt: skip
+        digests = (digests_per_round or {}).get(protocol, ())
+        if any(digests):
+            bx.step(range(len(digests)), digests, where="post", color=colors[protocol],
+                    ls="--", label=f"{protocol.upper()} digests")  # fmt: skip
     bx.set_xlabel("iteration (round)")
-    bx.set_ylabel("broadcasts in the round")
-    bx.set_title("broadcasts per round", fontsize=10)
+    bx.set_ylabel("messages sent in the round")
+    bx.set_title("full broadcasts (solid) and digests (dashed) per round", fontsize=10)
     bx.legend(fontsize=8)
+    bx.grid(alpha=0.3)
     fig.suptitle(title)
     fig.savefig(path, dpi=110)
     plt.close(fig)

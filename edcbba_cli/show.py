@@ -15,12 +15,16 @@ def show(
     scenario: Path = typer.Argument(..., help="scenario YAML file"),
     replicate: int = typer.Option(0, "--replicate", help="which replicate to draw"),
     point: int = typer.Option(0, "--point", help="which sweep point (0 = the first)"),
-    out: Path | None = typer.Option(None, "--out", help="PNG file [default: SCENARIO-rR.png]"),
+    out: Path | None = typer.Option(
+        None, "--out", help="PNG file or folder [default: ./SCENARIO-rR.png]"
+    ),
 ) -> None:
     """Draw one run: agents, tasks, links, each agent's path, and broadcasts per round.
 
     Where the scenario sweeps the protocol, every protocol is run on the same world and
-    its broadcasts drawn; the allocation shown is the first protocol's.
+    its broadcasts (solid) and digests (dashed) drawn in its colour; the allocation shown
+    is the first protocol's. The picture goes to ``--out`` (a file, or a folder to put
+    SCENARIO-rR.png in) or to the current folder, never beside the scenario.
     """
     try:
         from analysis.allocation import draw_allocation
@@ -43,9 +47,14 @@ def show(
         protocol: [entry.broadcasts for entry in outcome.log.entries[:-1]]
         for protocol, outcome in outcomes.items()
     }
+    digests = {
+        protocol: [entry.digests for entry in outcome.log.entries[:-1]]
+        for protocol, outcome in outcomes.items()
+    }
     protocol, outcome = next(iter(outcomes.items()))
     world, states = outcome.world, outcome.states
-    target = out or scenario.with_name(f"{scenario.stem}-r{replicate}.png")
+    default_name = f"{scenario.stem}-r{replicate}.png"
+    target = out / default_name if out and out.is_dir() else out or Path(default_name)
     others = ", ".join(f"{k}={v}" for k, v in swept.items() if k != "algorithm.protocol")
     draw_allocation(
         world.agent_positions_m,
@@ -58,5 +67,6 @@ def show(
         f"paths by {protocol.upper()}, agreement at round {outcome.log.convergence_round}",
         target,
         resolved.world.area_m,
+        digests,
     )
     console.print(f"wrote {target}")

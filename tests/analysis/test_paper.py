@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -84,6 +85,25 @@ def test_show_draws_one_run(small_study, tmp_path):
     proc = cli("show", str(path), "--replicate", "1", "--out", str(target))
     assert proc.returncode == 0, proc.stderr
     assert target.stat().st_size > 10_000
+
+
+def test_show_writes_into_the_current_folder_by_default(small_study, tmp_path):
+    path, _ = small_study
+    proc = subprocess.run(
+        [sys.executable, "-m", "edcbba", "show", str(path)],
+        capture_output=True, text=True, cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / f"{path.stem}-r0.png").exists()
+    assert not path.with_name(f"{path.stem}-r0.png").exists()
+
+
+def test_show_into_a_folder(small_study, tmp_path):
+    path, _ = small_study
+    proc = cli("show", str(path), "--replicate", "1", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / f"{path.stem}-r1.png").exists()
 
 
 def test_report_on_a_folder_without_results_exits_2(tmp_path):
