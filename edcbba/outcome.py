@@ -9,7 +9,7 @@ results rows.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import networkx as nx
@@ -58,6 +58,9 @@ class RunContext:
         termination: the rule that ends the run.
         min_interval_s: async mode: the shortest time between two sends of an agent.
         frame_s: async mode: the time a full message takes to reach a neighbour.
+        on_round: sync mode: called at every round with its index and the team once
+            every agent has its consensus and bundle for the round (before the sends);
+            it may read the team, never change it. None (the default): not called.
     """
 
     env: simpy.Environment
@@ -71,6 +74,7 @@ class RunContext:
     termination: Termination
     min_interval_s: float = 0.0
     frame_s: float = 0.0
+    on_round: Callable[[int, TeamState], None] | None = None
 
 
 @dataclass

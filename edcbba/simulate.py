@@ -28,13 +28,19 @@ __all__ = ["DRIVERS", "simulate"]
 DRIVERS: dict[str, Callable[[RunContext], RunLog]] = {"sync": run_sync, "async": run_async}
 
 
-def simulate(spec: RunSpec, trace: bool | FrameTrace = False) -> Outcome:
+def simulate(
+    spec: RunSpec,
+    trace: bool | FrameTrace = False,
+    on_round: Callable[[int, TeamState], None] | None = None,
+) -> Outcome:
     """Run the simulation of ``spec`` and return what it produced.
 
     Args:
         spec: The run.
         trace: Keep every frame's outcome at every agent (`edcbba.trace.run_trace`),
             or the `FrameTrace` to fill in. Tracing never changes the run.
+        on_round: Sync mode: called with each round's index and the team's state
+            (`RunContext.on_round`); it only reads, so the run is the same.
     """
     sc = spec.scenario
     algo = sc.algorithm
@@ -68,6 +74,7 @@ def simulate(spec: RunSpec, trace: bool | FrameTrace = False) -> Outcome:
         min_interval_s=algo.min_interval_s,
         # A full message's airtime plus the longest propagation delay within range.
         frame_s=medium.airtime_s(sizes.full) + channel.range_m / channel.propagation_speed_mps,
+        on_round=on_round,
     )
     log = DRIVERS[algo.mode](ctx)
     return Outcome(world, ctx.team.agents, log, medium.counts(), medium.graph(), sizes, observer)

@@ -248,6 +248,8 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
             # New arrays, never mutated: sent payloads may keep views of their rows.
             last_bids, last_winners = team.winning_bids.copy(), team.winners.copy()
         mismatch, matched = _digest_checks(team, heard.digests)
+        if ctx.on_round is not None:
+            ctx.on_round(round_index, team)
         if monitor.close_round(int(np.count_nonzero(changed))):
             return
         seen = _Observed(round_index, changed, heard.stale, mismatch, covered, matched)
