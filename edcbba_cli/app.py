@@ -5,6 +5,7 @@ from __future__ import annotations
 import typer
 
 import edcbba
+from edcbba_cli.animate import animate
 from edcbba_cli.batch import run
 from edcbba_cli.compare import compare
 from edcbba_cli.report import report
@@ -39,7 +40,7 @@ def _options(
 
 
 # In the order ``edcbba --help`` lists them.
-for command in (validate, run, protocols, report, compare, show, trace):
+for command in (validate, run, protocols, report, compare, show, animate, trace):
     app.command()(command)
 
 

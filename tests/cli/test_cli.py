@@ -150,7 +150,7 @@ def test_python_m_edcbba_cli_is_the_same_command(tmp_path):
 
 def test_app_lists_its_commands_in_order():
     assert list(typer.main.get_command(app).commands) == [
-        "validate", "run", "protocols", "report", "compare", "show", "trace",
+        "validate", "run", "protocols", "report", "compare", "show", "animate", "trace",
     ]
     result = CliRunner().invoke(app, ["--help"])
     assert result.exit_code == 0 and "Simulate CBBA and ED-CBBA" in result.output

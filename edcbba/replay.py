@@ -1,0 +1,102 @@
+"""One sync run replayed round by round: each agent's path and the frames of each round.
+
+`replay` simulates a run once, traced, with a round observer (`RunContext.on_round`)
+that copies every agent's path at each round; neither changes the run. The frames of
+round r are those that started during it; for each, its sender, its kind (``full`` or
+``digest``) and the agents in range that did not receive it (loss, collision, ...).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from edcbba.core.state import TeamState
+from edcbba.simulate import simulate
+from edcbba.spec import RunSpec
+from netsim.radio import OK, RANGE
+from netsim.trace import UNFINISHED
+
+__all__ = ["Replay", "RoundFrames", "replay"]
+
+
+@dataclass(frozen=True)
+class RoundFrames:
+    """What went on the air in one round.
+
+    Attributes:
+        senders: the sender of each frame that started in the round.
+        kinds: ``full`` or ``digest``, per frame.
+        lost: per frame, the agents in range that did not receive it.
+    """
+
+    senders: list[int]
+    kinds: list[str]
+    lost: list[list[int]]
+
+
+@dataclass(frozen=True)
+class Replay:
+    """A run, round by round.
+
+    Attributes:
+        agents_m: (N_a, 2) agent positions.
+        tasks_m: (N_t, 2) task positions.
+        links: pairs of agents in communication range.
+        area_m: the area's size.
+        paths: per round, each agent's path (tasks in visiting order) at that round.
+        frames: per round, its `RoundFrames`.
+        convergence_round: the first agreed round, None if never.
+    """
+
+    agents_m: np.ndarray
+    tasks_m: np.ndarray
+    links: list[tuple[int, int]]
+    area_m: tuple[float, float]
+    paths: list[list[list[int]]]
+    frames: list[RoundFrames]
+    convergence_round: int | None
+
+
+def replay(spec: RunSpec) -> Replay:
+    """Simulate ``spec`` (sync mode) traced, keeping every agent's path at every round.
+
+    Raises:
+        ValueError: if the run is not in sync mode.
+    """
+    if spec.scenario.algorithm.mode != "sync":
+        raise ValueError(f"algorithm.mode = {spec.scenario.algorithm.mode!r}: replay needs sync")
+    paths: list[list[list[int]]] = []
+
+    def keep(_round: int, team: TeamState) -> None:
+        paths.append([list(agent.path) for agent in team.agents])
+
+    outcome = simulate(spec, trace=True, on_round=keep)
+    trace = outcome.trace
+    per_frame = trace.frames()
+    codes = trace.outcomes()
+    kinds = trace.info()
+    round_s = spec.scenario.algorithm.round_s
+    rounds = [RoundFrames([], [], []) for _ in paths]
+    which = np.floor(per_frame["t_start_s"] / round_s + 1e-9).astype(np.int64)
+    for f, r in enumerate(which):
+        if not 0 <= r < len(rounds):
+            continue
+        sender = int(per_frame["sender"][f])
+        row = codes[f]
+        dropped = (row != OK) & (row != RANGE) & (row != UNFINISHED)
+        dropped[sender] = False
+        rounds[r].senders.append(sender)
+        rounds[r].kinds.append(str(kinds[f]))
+        rounds[r].lost.append([int(a) for a in np.flatnonzero(dropped)])
+    world = outcome.world
+    return Replay(
+        agents_m=np.asarray(world.agent_positions_m),
+        tasks_m=np.asarray(world.task_positions_m),
+        links=[(int(a), int(b)) for a, b in outcome.graph.edges()],
+        area_m=tuple(spec.scenario.world.area_m),
+        paths=paths,
+        frames=rounds,
+        convergence_round=outcome.log.convergence_round,
+    )

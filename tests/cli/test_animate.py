@@ -1,0 +1,87 @@
+"""``edcbba animate``: one frame per round; the round observer changes nothing."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+from PIL import Image
+from typer.testing import CliRunner
+
+from edcbba.replay import replay
+from edcbba.scenario import load_scenario
+from edcbba.simulate import simulate
+from edcbba.spec import RunSpec
+from edcbba_cli.app import app
+
+SCENARIO = """
+name: animate-smoke
+seed: 5
+replicates: 2
+world: {agents: {count: 6, placement: chained}, tasks: {count: 8}}
+algorithm: {protocol: ed-cbba, bundle_size: 2, max_rounds: 200}
+channel: {range_m: 10, loss: {model: bernoulli, p: 0.2}}
+"""
+
+
+@pytest.fixture
+def scenario(tmp_path):
+    path = tmp_path / "a.yaml"
+    path.write_text(SCENARIO)
+    return path
+
+
+def _spec(path, replicate=1):
+    sc, _ = load_scenario(path)
+    (_, resolved), *_ = sc.run_settings()
+    return RunSpec(resolved, replicate)
+
+
+def test_the_gif_has_one_frame_per_round(scenario, tmp_path):
+    out = tmp_path / "run.gif"
+    result = CliRunner().invoke(app, ["animate", str(scenario), "--replicate", "1",
+                                      "--out", str(out)])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    outcome = simulate(_spec(scenario))
+    with Image.open(out) as gif:
+        assert gif.n_frames == len(outcome.log.entries) == outcome.log.rounds + 1
+
+
+def test_the_round_observer_changes_nothing(scenario):
+    spec = _spec(scenario)
+    plain = simulate(spec)
+    seen = []
+    observed = simulate(spec, on_round=lambda r, team: seen.append(r))
+    assert seen == list(range(plain.log.rounds + 1))
+    assert observed.log == plain.log and observed.channel == plain.channel
+    assert [s.path for s in observed.states] == [s.path for s in plain.states]
+
+
+def test_replay_frames_match_the_log(scenario):
+    spec = _spec(scenario)
+    run = replay(spec)
+    log = simulate(spec).log
+    assert len(run.paths) == len(run.frames) == len(log.entries)
+    for frames, entry in zip(run.frames, log.entries, strict=True):
+        assert frames.kinds.count("full") == entry.broadcasts
+    assert any(frames.lost for frames in run.frames)  # p = 0.2: some frames are lost
+    assert run.paths[-1] == [s.path for s in simulate(spec).states]
+
+
+@pytest.mark.parametrize(
+    ("args", "shown"),
+    [
+        (["--out", "x.png"], "--out"),
+        (["--out", "x.gif", "--replicate", "7"], "--replicate"),
+        (["--out", "x.gif", "--point", "3"], "--point"),
+    ],
+)
+def test_bad_input_exits_2(scenario, tmp_path, args, shown):
+    result = CliRunner().invoke(app, ["animate", str(scenario), *args])
+    assert result.exit_code == 2 and shown in result.output
+
+
+@pytest.mark.skipif(shutil.which("ffmpeg") is not None, reason="ffmpeg is installed")
+def test_mp4_without_ffmpeg_names_it(scenario, tmp_path):
+    result = CliRunner().invoke(app, ["animate", str(scenario), "--out", str(tmp_path / "a.mp4")])
+    assert result.exit_code == 2 and "ffmpeg" in result.output
