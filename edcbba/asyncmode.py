@@ -12,6 +12,7 @@ once no agent's bids or winners changed for ``quiet_rounds * round_s`` seconds.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,6 +41,8 @@ class AsyncMonitor:
     last_change_s: float = 0.0
     done: simpy.Event = field(init=False)
     sent: list[tuple[float, int, int]] = field(default_factory=list)  # (time, kind, bytes)
+    # Read-only observer of every change, with the slice floor(now / round_s); see RunContext.
+    on_change: Callable[[int, TeamState], None] | None = None
 
     def __post_init__(self) -> None:
         self.done = self.env.event()
@@ -48,6 +51,8 @@ class AsyncMonitor:
         """Some agent's bids or winners changed just now."""
         self.last_change_s = self.env.now
         self.check()
+        if self.on_change is not None:
+            self.on_change(int(self.env.now // self.round_s), self.team)
 
     def check(self) -> None:
         """Test the oracle now (after a change)."""
@@ -256,7 +261,7 @@ class _AsyncAgent:
 def run_async(ctx: RunContext) -> RunLog:
     """Start every agent and the watchdog; run until the monitor ends the run."""
     env = ctx.env
-    monitor = AsyncMonitor(env, ctx.team, ctx.termination, ctx.round_s)
+    monitor = AsyncMonitor(env, ctx.team, ctx.termination, ctx.round_s, on_change=ctx.on_round)
     times = np.zeros_like(ctx.team.winning_bids)
     for i in range(len(ctx.team.agents)):
         env.process(_AsyncAgent(ctx, times, i, monitor).run())

@@ -58,9 +58,11 @@ class RunContext:
         termination: the rule that ends the run.
         min_interval_s: async mode: the shortest time between two sends of an agent.
         frame_s: async mode: the time a full message takes to reach a neighbour.
-        on_round: sync mode: called at every round with its index and the team once
-            every agent has its consensus and bundle for the round (before the sends);
-            it may read the team, never change it. None (the default): not called.
+        on_round: called with a round index and the team; it may read the team, never
+            change it. Sync mode: at every round, once every agent has its consensus and
+            bundle for it (before the sends). Async mode: after every change of an
+            agent's bids or winners, with the slice floor(now / round_s). None (the
+            default): not called.
     """
 
     env: simpy.Environment

@@ -1,8 +1,10 @@
-"""One sync run replayed round by round: each agent's path and the frames of each round.
+"""One run replayed round by round: each agent's path and the frames of each round.
 
 `replay` simulates a run once, traced, with a round observer (`RunContext.on_round`)
-that copies every agent's path at each round; neither changes the run. The frames of
-round r are those that started during it; for each, its sender, its kind (``full`` or
+that copies every agent's path; neither changes the run. Sync mode: the paths at each
+round. Async mode: rounds are slices of ``round_s``; a slice shows the paths after the
+last change within it (or the slice before's, if nothing changed). The frames of round
+r are those that started during it; for each, its sender, its kind (``full`` or
 ``digest``) and the agents in range that did not receive it (loss, collision, ...).
 """
 
@@ -60,19 +62,15 @@ class Replay:
 
 
 def replay(spec: RunSpec) -> Replay:
-    """Simulate ``spec`` (sync mode) traced, keeping every agent's path at every round.
+    """Simulate ``spec`` traced, keeping every agent's path at every round (or slice)."""
+    seen: dict[int, list[list[int]]] = {}
 
-    Raises:
-        ValueError: if the run is not in sync mode.
-    """
-    if spec.scenario.algorithm.mode != "sync":
-        raise ValueError(f"algorithm.mode = {spec.scenario.algorithm.mode!r}: replay needs sync")
-    paths: list[list[list[int]]] = []
-
-    def keep(_round: int, team: TeamState) -> None:
-        paths.append([list(agent.path) for agent in team.agents])
+    def keep(round_index: int, team: TeamState) -> None:
+        # Async: called at every change; the last one in a slice stands for it.
+        seen[round_index] = [list(agent.path) for agent in team.agents]
 
     outcome = simulate(spec, trace=True, on_round=keep)
+    paths = _filled(seen, len(outcome.log.entries), len(outcome.states))
     trace = outcome.trace
     per_frame = trace.frames()
     codes = trace.outcomes()
@@ -80,9 +78,9 @@ def replay(spec: RunSpec) -> Replay:
     round_s = spec.scenario.algorithm.round_s
     rounds = [RoundFrames([], [], []) for _ in paths]
     which = np.floor(per_frame["t_start_s"] / round_s + 1e-9).astype(np.int64)
+    # Clamped as the async log counts its sends: a frame after the last slice's start is its.
+    which = np.minimum(which, len(rounds) - 1)
     for f, r in enumerate(which):
-        if not 0 <= r < len(rounds):
-            continue
         sender = int(per_frame["sender"][f])
         row = codes[f]
         dropped = (row != OK) & (row != RANGE) & (row != UNFINISHED)
@@ -100,3 +98,12 @@ def replay(spec: RunSpec) -> Replay:
         frames=rounds,
         convergence_round=outcome.log.convergence_round,
     )
+
+
+def _filled(seen: dict[int, list[list[int]]], n_rounds: int, n_agents: int) -> list:
+    """One entry per round: its paths, or the last round's before it where none were kept."""
+    paths, last = [], [[] for _ in range(n_agents)]
+    for r in range(n_rounds):
+        last = seen.get(r, last)
+        paths.append(last)
+    return paths

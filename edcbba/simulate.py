@@ -39,7 +39,7 @@ def simulate(
         spec: The run.
         trace: Keep every frame's outcome at every agent (`edcbba.trace.run_trace`),
             or the `FrameTrace` to fill in. Tracing never changes the run.
-        on_round: Sync mode: called with each round's index and the team's state
+        on_round: Called with a round (async: slice) index and the team's state
             (`RunContext.on_round`); it only reads, so the run is the same.
     """
     sc = spec.scenario

@@ -20,8 +20,9 @@ def animate(
 ) -> None:
     """Draw one run round by round: paths as they form, senders, frames lost.
 
-    Sync mode only. The run is simulated once, traced; a GIF needs Pillow (it comes
-    with matplotlib), an mp4 needs ffmpeg.
+    Sync mode: one frame per round; async mode: one per slice of round_s. The run is
+    simulated once, traced; a GIF needs Pillow (it comes with matplotlib), an mp4
+    needs ffmpeg.
     """
     try:
         from analysis.animation import MissingToolError, animate_run
@@ -42,8 +43,6 @@ def animate(
     if not 0 <= point < len(points):
         fail(f"--point = {point}: allowed 0..{len(points) - 1}")
     swept, resolved = points[point]
-    if resolved.algorithm.mode != "sync":
-        fail(f"algorithm.mode = {resolved.algorithm.mode!r}: animate draws sync runs only")
     run = replay(RunSpec(resolved, replicate))
     others = ", ".join(f"{k}={v}" for k, v in swept.items())
     title = f"{sc.name}, {resolved.algorithm.protocol}, replicate {replicate}" + (

@@ -85,3 +85,21 @@ def test_bad_input_exits_2(scenario, tmp_path, args, shown):
 def test_mp4_without_ffmpeg_names_it(scenario, tmp_path):
     result = CliRunner().invoke(app, ["animate", str(scenario), "--out", str(tmp_path / "a.mp4")])
     assert result.exit_code == 2 and "ffmpeg" in result.output
+
+
+def test_async_runs_are_drawn_in_slices_of_round_s(tmp_path):
+    path = tmp_path / "async.yaml"
+    path.write_text(SCENARIO.replace("max_rounds: 200", "max_rounds: 200, mode: async, "
+                                     "min_interval_s: 0.05, termination: quiet"))  # fmt: skip
+    spec = _spec(path)
+    log = simulate(spec).log
+    run = replay(spec)
+    assert len(run.paths) == len(log.entries)
+    for frames, entry in zip(run.frames, log.entries, strict=True):
+        assert frames.kinds.count("full") == entry.broadcasts
+    assert run.paths[-1] == [s.path for s in simulate(spec).states]
+    out = tmp_path / "async.gif"
+    result = CliRunner().invoke(app, ["animate", str(path), "--replicate", "1", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    with Image.open(out) as gif:
+        assert gif.n_frames == len(log.entries)
