@@ -87,10 +87,17 @@ def _draw_round(ax, run, r: int, title: str) -> list:
     n_lost = sum(len(lost) for lost in frames.lost)
     agreed = run.convergence_round is not None and r >= run.convergence_round
     artists.append(ax.set_title(
-        f"{title}\nround {r}: {len(frames.senders)} frames sent, {n_lost} receptions lost"
+        f"{title}\n{_when(run, r)}: {len(frames.senders)} frames sent, {n_lost} receptions lost"
         + (" (agreed)" if agreed else ""), fontsize=9,
     ))  # fmt: skip
     return artists
+
+
+def _when(run, r: int) -> str:
+    """Round ``r`` (sync) or its slice of time (async)."""
+    if getattr(run, "mode", "sync") == "sync":
+        return f"round {r}"
+    return f"t = {r * run.round_s:g}-{(r + 1) * run.round_s:g} s"
 
 
 def _neighbours(run) -> list[set[int]]:

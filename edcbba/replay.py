@@ -50,6 +50,8 @@ class Replay:
         paths: per round, each agent's path (tasks in visiting order) at that round.
         frames: per round, its `RoundFrames`.
         convergence_round: the first agreed round, None if never.
+        mode: ``sync`` (rounds) or ``async`` (slices of ``round_s``).
+        round_s: the length of a round or slice.
     """
 
     agents_m: np.ndarray
@@ -59,6 +61,8 @@ class Replay:
     paths: list[list[list[int]]]
     frames: list[RoundFrames]
     convergence_round: int | None
+    mode: str = "sync"
+    round_s: float = 1.0
 
 
 def replay(spec: RunSpec) -> Replay:
@@ -97,6 +101,8 @@ def replay(spec: RunSpec) -> Replay:
         paths=paths,
         frames=rounds,
         convergence_round=outcome.log.convergence_round,
+        mode=spec.scenario.algorithm.mode,
+        round_s=round_s,
     )
 
 
