@@ -31,6 +31,8 @@ def animate(
         fail(f"animate needs the plotting extra ({exc.name} missing): pip install 'edcbba[plot]'")
     if out.suffix.lower() not in (".gif", ".mp4"):
         fail(f"--out = {str(out)!r}: must end in .gif or .mp4")
+    if not out.parent.is_dir():
+        fail(f"--out = {str(out)!r}: folder {str(out.parent)!r} does not exist")
     if not fps > 0:
         fail(f"--fps = {fps}: must be positive")
     try:

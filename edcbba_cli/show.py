@@ -41,6 +41,10 @@ def show(
     if not 0 <= point < len(points):
         fail(f"--point = {point}: allowed 0..{len(points) - 1}")
     swept, resolved = points[point]
+    default_name = f"{scenario.stem}-r{replicate}.png"
+    target = out / default_name if out and out.is_dir() else out or Path(default_name)
+    if not target.parent.is_dir():
+        fail(f"--out = {str(target)!r}: folder {str(target.parent)!r} does not exist")
     outcomes = same_world_runs(sc, point, replicate)
     # The last logged round is the one at whose start the run ended: nobody sent.
     curves = {
@@ -53,8 +57,6 @@ def show(
     }
     protocol, outcome = next(iter(outcomes.items()))
     world, states = outcome.world, outcome.states
-    default_name = f"{scenario.stem}-r{replicate}.png"
-    target = out / default_name if out and out.is_dir() else out or Path(default_name)
     others = ", ".join(f"{k}={v}" for k, v in swept.items() if k != "algorithm.protocol")
     draw_allocation(
         world.agent_positions_m,

@@ -74,6 +74,8 @@ def test_replay_frames_match_the_log(scenario):
         (["--out", "x.png"], "--out"),
         (["--out", "x.gif", "--replicate", "7"], "--replicate"),
         (["--out", "x.gif", "--point", "3"], "--point"),
+        (["--out", "no/such/folder/x.gif"], "does not exist"),
+        (["--out", "x.gif", "--fps", "0"], "--fps"),
     ],
 )
 def test_bad_input_exits_2(scenario, tmp_path, args, shown):
