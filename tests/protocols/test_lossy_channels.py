@@ -8,8 +8,8 @@ import sys
 import numpy as np
 import pytest
 
-from edcbba.protocols import PROTOCOLS
 from edcbba.messages import digest_message_bytes, state_digest, state_message_bytes
+from edcbba.protocols import PROTOCOLS
 from edcbba.run import RunSpec, run_one
 from tests.conftest import scenario
 
