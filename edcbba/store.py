@@ -44,7 +44,6 @@ import threading
 import uuid
 from collections.abc import Sequence
 from datetime import UTC, datetime
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
@@ -84,11 +83,10 @@ class StoreConflict(RuntimeError):
 
 
 def package_version() -> str:
-    """The installed version of this project."""
-    try:
-        return version("edcbba")
-    except PackageNotFoundError:
-        return "unknown"
+    """This project's version (`edcbba.__version__`)."""
+    import edcbba
+
+    return edcbba.__version__
 
 
 def _read_umask() -> int:

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import typer
 
-from edcbba.scenario import ScenarioError, load_scenario
 from edcbba.spec import RunSpec
 from edcbba_cli.output import console, fail
+from edcbba_cli.scenarios import load_point
 
 
 def animate(
@@ -35,16 +35,7 @@ def animate(
         fail(f"--out = {str(out)!r}: folder {str(out.parent)!r} does not exist")
     if not fps > 0:
         fail(f"--fps = {fps}: must be positive")
-    try:
-        sc, _ = load_scenario(scenario)
-        points = sc.run_settings()
-    except ScenarioError as exc:
-        fail(str(exc))
-    if not 0 <= replicate < sc.replicates:
-        fail(f"--replicate = {replicate}: allowed 0..{sc.replicates - 1}")
-    if not 0 <= point < len(points):
-        fail(f"--point = {point}: allowed 0..{len(points) - 1}")
-    swept, resolved = points[point]
+    sc, swept, resolved = load_point(scenario, replicate, point)
     run = replay(RunSpec(resolved, replicate))
     others = ", ".join(f"{k}={v}" for k, v in swept.items())
     title = f"{sc.name}, {resolved.algorithm.protocol}, replicate {replicate}" + (

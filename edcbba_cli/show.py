@@ -7,8 +7,8 @@ from pathlib import Path
 import typer
 
 from edcbba.experiment import same_world_runs
-from edcbba.scenario import ScenarioError, load_scenario
 from edcbba_cli.output import console, fail
+from edcbba_cli.scenarios import load_point
 
 
 def show(
@@ -31,16 +31,7 @@ def show(
     except ImportError as exc:
         fail(f"show needs the plotting extra ({exc.name} is missing): pip install 'edcbba[plot]'")
 
-    try:
-        sc, _ = load_scenario(scenario)
-        points = sc.run_settings()
-    except ScenarioError as exc:
-        fail(str(exc))
-    if not 0 <= replicate < sc.replicates:
-        fail(f"--replicate = {replicate}: allowed 0..{sc.replicates - 1}")
-    if not 0 <= point < len(points):
-        fail(f"--point = {point}: allowed 0..{len(points) - 1}")
-    swept, resolved = points[point]
+    sc, swept, resolved = load_point(scenario, replicate, point)
     default_name = f"{scenario.stem}-r{replicate}.png"
     target = out / default_name if out and out.is_dir() else out or Path(default_name)
     if not target.parent.is_dir():
