@@ -42,10 +42,12 @@ def reduction_table(pairs: pd.DataFrame) -> pd.DataFrame:
     for (k, n_agents), group in pairs.groupby(["bundle_size", "n_agents"]):
         row = {"bundle_size": int(k), "n_agents": int(n_agents), "runs": len(group)}
         for count, (column, _) in COUNTS.items():
-            row[f"cbba_{count}"] = float(group[f"{column}_a"].mean())
-            row[f"ed_{count}"] = float(group[f"{column}_b"].mean())
+            # Up to convergence: the worlds where both agreed (the count is NA otherwise).
+            both = group.dropna(subset=[f"{column}_a", f"{column}_b"])
+            row[f"cbba_{count}"] = float(both[f"{column}_a"].mean())
+            row[f"ed_{count}"] = float(both[f"{column}_b"].mean())
             row[f"reduction_{count}"] = reduction_percent(
-                group[f"{column}_a"].astype(float), group[f"{column}_b"].astype(float)
+                both[f"{column}_a"].astype(float), both[f"{column}_b"].astype(float)
             )
         rows.append(row)
     return pd.DataFrame(rows)
@@ -283,10 +285,29 @@ def _introduction(results: Results, pairs: pd.DataFrame, bundle_sizes: list) -> 
         "Reduction = 100 (1 - mean ED-CBBA broadcasts / mean CBBA broadcasts) per "
         "configuration (K, N_a); max and mean are over N_a. Two counts: up to "
         "**convergence** (the first round at which every agent holds the same bids and "
-        "winners and each task's winner holds it), and up to **termination** (the run's "
-        "quiet rule: no agent's bids or winners changed for N_a rounds, the MIT-ACL rule).",
+        "winners and each task's winner holds it; over the worlds where both protocols "
+        "agreed), and up to **termination** (the run's quiet rule: no agent's bids or "
+        "winners changed for N_a rounds, the MIT-ACL rule). "
+        + _frames_note(results.runs),
         "",
     ]
+
+
+def _frames_note(runs: pd.DataFrame) -> str:
+    """Whether the paper's count (full broadcasts) is also the frame count here."""
+    same_total = bool((runs["frames_total"] == runs["broadcasts_total"]).all())
+    agreed = runs[runs["converged"].astype(bool)]
+    same_upto = bool((agreed["frames"] == agreed["broadcasts"]).all())
+    if same_total and same_upto:
+        return (
+            "On this ideal channel every broadcast is one frame (no digests, no "
+            "fragments, nothing superseded): the broadcast counts are the frame counts "
+            "(`frames`, `frames_total`) of every run."
+        )
+    return (
+        "Broadcasts are full messages; the frame counts (`frames`, `frames_total`) "
+        "differ from them in some runs."
+    )
 
 
 def _agreement(pairs: pd.DataFrame) -> str:

@@ -128,11 +128,14 @@ def open_report(folder: str | Path, out: str | Path | None) -> tuple[Results, Pa
 
 
 #: The measures of :func:`summary_frame`: output column -> (runs column, aggregation).
+#: Means of a to-agreement count (NA for a run that never agreed) are over the runs
+#: that agreed: ``converged`` of ``runs``.
 SUMMARY_MEASURES = {
     "converged": ("converged", "sum"),
     "rounds": ("rounds", "mean"),
-    "broadcasts": ("broadcasts", "mean"),
-    "broadcasts_total": ("broadcasts_total", "mean"),
+    "frames": ("frames", "mean"),
+    "frames_total": ("frames_total", "mean"),
+    "frame_bytes_total": ("frame_bytes_total", "mean"),
     "total_score": ("total_score", "mean"),
 }
 
@@ -150,8 +153,8 @@ def summary_frame(runs: pd.DataFrame, swept: list[str]) -> pd.DataFrame:
     Returns:
         One row per group: the group keys (``protocol``, then the other swept keys), then
         ``runs``, ``converged`` (how many converged), and the means of ``rounds``,
-        ``broadcasts`` (to convergence), ``broadcasts_total`` (to termination) and
-        ``total_score``.
+        ``frames`` (to agreement, over the runs that agreed; NaN if none did),
+        ``frames_total`` and ``frame_bytes_total`` (to termination) and ``total_score``.
     """
     keys = summary_keys(swept)
     groups, rows = [], []
@@ -160,7 +163,7 @@ def summary_frame(runs: pd.DataFrame, swept: list[str]) -> pd.DataFrame:
         row = {"runs": len(frame)}
         for column, (source, how) in SUMMARY_MEASURES.items():
             value = frame[source].sum() if how == "sum" else frame[source].mean()
-            row[column] = int(value) if how == "sum" else float(value)
+            row[column] = int(value) if how == "sum" else _float(value)
         rows.append(row)
     # Key columns keep the runs table's dtypes: a swept count stays an integer.
     out = pd.DataFrame(
@@ -171,6 +174,11 @@ def summary_frame(runs: pd.DataFrame, swept: list[str]) -> pd.DataFrame:
     )
     measures = pd.DataFrame(rows, columns=["runs", *SUMMARY_MEASURES])
     return pd.concat([out, measures], axis=1)
+
+
+def _float(value: object) -> float:
+    """A mean as a float; NaN for the NA of an empty mean."""
+    return float("nan") if pd.isna(value) else float(value)
 
 
 def summary_keys(swept: list[str]) -> list[str]:

@@ -14,24 +14,39 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from analysis.results import (
-    allocation_signature,
-    markdown_table,
-    open_report,
-    reduction_percent,
-)
+from analysis.results import allocation_signature, markdown_table, open_report
 from analysis.study_figures import METRICS, key_label, plot_study
+from edcbba.compare import compare, mean_interval
+from edcbba.schema import AGREEMENT_MEASURES
+
+#: The report table's means, in order, beside the figures' (README glossary names).
+TABLE_MEASURES = (
+    "convergence_time_s",
+    "frames",
+    "frames_total",
+    "frame_bytes_total",
+    "broadcasts_total",
+    "digests_total",
+    "score_ratio",
+)
+
+#: The measures compared with the baseline run of the same world, per world.
+VERSUS_MEASURES = (
+    "frames_total",
+    "frame_bytes_total",
+    "frames",
+    "broadcasts_total",
+    "convergence_time_s",
+)
 
 
 def mean_ci(values: pd.Series) -> tuple[float, float]:
-    """Mean and half-width of its 95% confidence interval (Student t)."""
-    v = values.dropna().astype(float).to_numpy()
-    if v.size == 0:
-        return float("nan"), float("nan")
-    if v.size == 1:
-        return float(v[0]), 0.0
-    half = stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / np.sqrt(v.size)
-    return float(v.mean()), float(half)
+    """Mean and half-width of its 95% t interval (`edcbba.compare.mean_interval`).
+
+    The half-width is 0 for a single value (nothing to draw), NaN for none.
+    """
+    n, mean, low, high = mean_interval(values.astype("Float64").to_numpy(float, na_value=np.nan))
+    return mean, (0.0 if n == 1 else (high - low) / 2)
 
 
 def wilson(successes: int, n: int) -> tuple[float, float, float]:
@@ -81,9 +96,9 @@ def summary(runs: pd.DataFrame, x: str | None, facet: str | None) -> pd.DataFram
         rate, low, high = wilson(int(ok.sum()), len(group))
         row.update(runs=len(group), converged=100 * rate, conv_low=100 * low, conv_high=100 * high)
         row["agreed"] = int(ok.sum())
-        for metric, _, _ in METRICS[1:]:
-            source = group[ok] if metric in ("convergence_time_s", "broadcasts") else group
-            row[metric], row[f"{metric}_ci"] = mean_ci(source[metric])
+        # A to-agreement measure is NA in the runs that never agreed: its mean is theirs.
+        for metric in dict.fromkeys([m for m, _, _ in METRICS[1:]] + list(TABLE_MEASURES)):
+            row[metric], row[f"{metric}_ci"] = mean_ci(group[metric])
         stalled = group[~ok]
         row["conflicts_when_stalled"] = float(stalled["conflicts"].mean()) if len(stalled) else 0.0
         rows.append(row)
@@ -100,12 +115,15 @@ def versus_baseline(
 
     A world is a replicate of a cell: every protocol ran on it. Columns: how many worlds,
     in how many the final allocation (every agent's path and bids) equals the baseline's,
-    the percentage fewer full broadcasts and bytes up to termination and fewer full
-    broadcasts up to agreement (means over the cell's runs, agreement counts over the
-    runs that agreed), and time to agreement as a multiple of the baseline's.
+    and for each of :data:`VERSUS_MEASURES` the paired change of `edcbba.compare`: the
+    mean over worlds of ``100 (x - x_base) / x_base`` (``{metric}_pct``) and its 95% t
+    interval (``{metric}_pct_low``, ``{metric}_pct_high``). A to-agreement measure pairs
+    only the worlds where both runs agreed.
     """
     if baseline not in set(runs["protocol"]):
         return pd.DataFrame()
+    changes = compare(runs, [*keys, "protocol"], baseline=baseline, metrics=VERSUS_MEASURES)
+    changes = changes.set_index([*keys, "protocol", "metric"])
     signature = allocation_signature(assignments)
     runs = runs.assign(allocation=runs["run_id"].map(signature))
     world = [*keys, "replicate"]
@@ -119,29 +137,31 @@ def versus_baseline(
         ref = base.reindex(where)
         ours = group.set_index(where)
         same = [a == b for a, b in zip(ours["allocation"], ref["allocation"], strict=True)]
-        ok, ref_ok = ours["converged"].astype(bool), ref["converged"].astype(bool)
-
         row = dict(zip(keys, cell, strict=True))
-        row.update(
-            protocol=protocol,
-            worlds=len(group),
-            same_allocation=int(np.sum(same)),
-            full_fewer_total_pct=reduction_percent(
-                ref["broadcasts_total"], ours["broadcasts_total"]
-            ),
-            bytes_fewer_total_pct=reduction_percent(
-                ref["bytes_sent_total"], ours["bytes_sent_total"]
-            ),
-            full_fewer_to_agreement_pct=reduction_percent(
-                ref["broadcasts"][ref_ok], ours["broadcasts"][ok]
-            ),
-            time_ratio=float(
-                ours["convergence_time_s"][ok].astype(float).mean()
-                / ref["convergence_time_s"][ref_ok].astype(float).mean()
-            ),
-        )
+        row.update(protocol=protocol, worlds=len(group), same_allocation=int(np.sum(same)))
+        for metric in VERSUS_MEASURES:
+            change = changes.loc[(*cell, protocol, metric)]
+            row[f"{metric}_pct"] = float(change["vs_baseline_pct"])
+            row[f"{metric}_pct_low"] = float(change["vs_baseline_ci_low"])
+            row[f"{metric}_pct_high"] = float(change["vs_baseline_ci_high"])
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def _with_interval(table: pd.DataFrame) -> pd.DataFrame:
+    """The paired changes as one readable cell each: ``mean [low, high]``."""
+    shown = table.copy()
+    for metric in VERSUS_MEASURES:
+        mean, low, high = (shown.pop(f"{metric}_pct{s}") for s in ("", "_low", "_high"))
+        shown[f"{metric} %"] = [
+            "-" if np.isnan(m) else f"{m:+.1f}" + ("" if np.isnan(lo) else f" [{lo:+.1f}, {hi:+.1f}]")
+            for m, lo, hi in zip(mean, low, high, strict=True)
+        ]
+    return shown
+
+
+def _agreed(table: pd.DataFrame) -> list[str]:
+    return [f"{a}/{n}" for a, n in zip(table["agreed"], table["runs"], strict=True)]
 
 
 def write_study_report(folder: str | Path, out: str | Path | None = None) -> Path:
@@ -161,20 +181,20 @@ def write_study_report(folder: str | Path, out: str | Path | None = None) -> Pat
         subtitle = f", {key_label(facet)} = {value}" if facet else ""
         plot_study(by_f, x, f"{name}{subtitle}", path)
         drawn.append(path.name)
-    shown = table[
-        [
-            c for c in table.columns
-            if not c.endswith("_ci") and c not in ("conv_low", "conv_high", "agreed")
-        ]  # fmt: skip
-    ]
+    keys = [k for k in (facet, x) if k] + ["protocol"]
+    shown = table[[*keys, "runs"]].assign(agreed=_agreed(table))
+    shown = pd.concat([shown, table[[*TABLE_MEASURES, "conflicts_when_stalled"]]], axis=1)
     lines = [
         f"# Protocol comparison: `{name}`",
         "",
         f"{len(runs)} runs; " + (f"x axis `{x}`" if x else "one bar per protocol")
         + (f", one figure per `{facet}`" if facet else "")
-        + ". Means over the replicates of each cell; rounds and broadcasts to agreement over "
-        "the runs that agreed. Full broadcasts carry (y, z, s); digests are counted apart "
-        "and included in bytes.",
+        + ". Counts as the README's glossary defines them: a frame is every transmission "
+        "on the air (full messages, digests, fragments); frame bytes are on-air bytes, "
+        "headers included. Means over the replicates of each cell; "
+        + ", ".join(f"`{m}`" for m in TABLE_MEASURES if m in AGREEMENT_MEASURES)
+        + " are counted up to agreement and averaged over the runs that agreed (`agreed`, "
+        "n/N); `_total` counts run to termination, over every run.",
         "",
         markdown_table(shown, ".3g"),
         "",
@@ -187,11 +207,13 @@ def write_study_report(folder: str | Path, out: str | Path | None = None) -> Pat
             "## Against CBBA on the same worlds",
             "",
             "Per cell: worlds, how many end in CBBA's allocation (every agent's path and "
-            "bids), percentage fewer full broadcasts and bytes than CBBA up to termination "
-            "and fewer full broadcasts up to agreement, and time to agreement as a multiple "
-            "of CBBA's.",
+            "bids), and the change against CBBA's run on the same world, in percent: per "
+            "world 100 (x - x_CBBA) / x_CBBA, its mean over the worlds and [95% t "
+            "interval] (negative: fewer). To-agreement measures pair the worlds where "
+            "both runs agreed. `edcbba compare DIR --by KEY --baseline cbba` gives the "
+            "same numbers.",
             "",
-            markdown_table(against, ".4g"),
+            markdown_table(_with_interval(against), ".4g"),
             "",
         ]
     report = out_dir / "REPORT.md"

@@ -18,18 +18,20 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from edcbba.schema import AGREEMENT_MEASURES  # noqa: E402
+
 #: (column, axis label, kind): kind "rate" has Wilson bounds, "mean" a t half-width.
 METRICS = [
-    ("converged", "runs converged (%)", "rate"),
+    ("converged", "runs agreed (%)", "rate"),
     ("convergence_time_s", "time to agreement (s)", "mean"),
-    ("broadcasts", "full broadcasts to agreement", "mean"),
-    ("broadcasts_total", "full broadcasts to termination", "mean"),
-    ("bytes_sent_total", "bytes sent to termination", "mean"),
+    ("frames", "frames to agreement", "mean"),
+    ("frames_total", "frames to termination", "mean"),
+    ("frame_bytes_total", "bytes on the air to termination", "mean"),
     ("score_ratio", "total score / lossless run's", "mean"),
 ]
 
 #: Measures averaged over the runs that agreed only (the others over every run).
-AGREED_ONLY = frozenset({"convergence_time_s", "broadcasts"})
+AGREED_ONLY = frozenset(AGREEMENT_MEASURES)
 
 #: Readable axis names of the swept keys; any other key is named by its last part.
 KEY_LABELS = {

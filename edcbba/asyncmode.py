@@ -12,7 +12,7 @@ once no agent's bids or winners changed for ``quiet_rounds * round_s`` seconds.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,6 +43,11 @@ class AsyncMonitor:
     sent: list[tuple[float, int, int]] = field(default_factory=list)  # (time, kind, bytes)
     # Read-only observer of every change, with the slice floor(now / round_s); see RunContext.
     on_change: Callable[[int, TeamState], None] | None = None
+    # The channel's counters, read once at agreement (see RunContext.channel_counts).
+    channel_counts: Callable[[], Mapping[str, float | int]] | None = None
+    at_agreement: Mapping[str, float | int] | None = None
+    # len(sent) at agreement: sends before it, in event order (same instant included).
+    sent_at_agreement: int | None = None
 
     def __post_init__(self) -> None:
         self.done = self.env.event()
@@ -61,6 +66,9 @@ class AsyncMonitor:
             team.winning_bids, team.winners, team.agents
         ):
             self.convergence_s = self.env.now
+            self.sent_at_agreement = len(self.sent)
+            if self.channel_counts is not None:
+                self.at_agreement = dict(self.channel_counts())
             if self.termination.rule == "oracle" and not self.done.triggered:
                 self.done.succeed()
 
@@ -86,8 +94,7 @@ class AsyncMonitor:
                 return
             yield self.env.timeout(deadline - self.env.now) | self.done
 
-    def _sent_before(self, until_s: float | None) -> Sent:
-        rows = [s for s in self.sent if until_s is None or s[0] < until_s]
+    def _sent(self, rows: list[tuple[float, int, int]]) -> Sent:
         return Sent(
             sum(1 for s in rows if s[1] == Send.FULL),
             sum(1 for s in rows if s[1] == Send.DIGEST),
@@ -106,15 +113,17 @@ class AsyncMonitor:
             else:
                 entry.digests += 1
             entry.bytes_sent += size
-        t = self.convergence_s
-        total = self._sent_before(None)
+        t, mark = self.convergence_s, self.sent_at_agreement
+        total = self._sent(self.sent)
         return RunLog(
             convergence_round=None if t is None else math.ceil(t / round_s - 1e-9),
             convergence_time_s=t,
             rounds=rounds,
             entries=entries,
-            to_agreement=total if t is None else self._sent_before(t),
+            # What was sent by the moment of agreement, like the channel's counters.
+            to_agreement=None if mark is None else self._sent(self.sent[:mark]),
             total=total,
+            channel_at_agreement=self.at_agreement,
         )
 
 
@@ -261,7 +270,14 @@ class _AsyncAgent:
 def run_async(ctx: RunContext) -> RunLog:
     """Start every agent and the watchdog; run until the monitor ends the run."""
     env = ctx.env
-    monitor = AsyncMonitor(env, ctx.team, ctx.termination, ctx.round_s, on_change=ctx.on_round)
+    monitor = AsyncMonitor(
+        env,
+        ctx.team,
+        ctx.termination,
+        ctx.round_s,
+        on_change=ctx.on_round,
+        channel_counts=ctx.channel_counts,
+    )
     times = np.zeros_like(ctx.team.winning_bids)
     for i in range(len(ctx.team.agents)):
         env.process(_AsyncAgent(ctx, times, i, monitor).run())

@@ -18,10 +18,11 @@ import pandas as pd
 
 from edcbba.schema import ERROR_COLUMNS, RUN_DTYPES, RUN_MEASURES, RUN_PARAMETERS
 
-#: The metrics compared unless told otherwise: frames on the air to termination
-#: (digests and fragments included), message bytes to termination, time to agreement
-#: (over the runs that agreed: it is empty for the others), and the agreement rate.
-DEFAULT_METRICS = ("frames", "bytes_sent_total", "convergence_time_s", "converged")
+#: The metrics compared unless told otherwise (README glossary): frames on the air up
+#: to agreement (digests and fragments included), their on-air bytes, the time to
+#: agreement (all three over the runs that agreed: NA in the others), and the
+#: agreement rate.
+DEFAULT_METRICS = ("frames", "frame_bytes", "convergence_time_s", "converged")
 
 #: Columns that name a protocol: never part of what identifies a world.
 PROTOCOL_COLUMNS = ("protocol", "algorithm.protocol")

@@ -5,6 +5,7 @@ The columns are those of `edcbba.schema`, in its order; a test holds the two tog
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -101,6 +102,25 @@ def _diameter(graph: nx.Graph) -> int | None:
     return int(nx.diameter(graph))
 
 
+def _frame_counts(
+    at_agreement: Mapping[str, float | int] | None, net: Mapping[str, float | int]
+) -> dict[str, Any]:
+    """Frames, their on-air bytes and airtime: before agreement (NA if none) and in all."""
+    upto = at_agreement or {}
+    return {
+        "frames": _int_or_none(upto.get("frames")),
+        "frames_total": int(net["frames"]),
+        "frame_bytes": _int_or_none(upto.get("bytes_sent")),
+        "frame_bytes_total": int(net["bytes_sent"]),
+        "airtime_s": None if at_agreement is None else float(upto["airtime_s"]),
+        "airtime_s_total": float(net["airtime_s"]),
+    }
+
+
+def _int_or_none(value: float | int | None) -> int | None:
+    return None if value is None else int(value)
+
+
 def _measures(spec: RunSpec, outcome: Outcome, held: set[int]) -> dict[str, Any]:
     """The measure columns of a completed run, in the schema's order (wall time apart)."""
     log, net, sizes, states = outcome.log, outcome.channel, outcome.sizes, outcome.states
@@ -114,21 +134,18 @@ def _measures(spec: RunSpec, outcome: Outcome, held: set[int]) -> dict[str, Any]
         "convergence_round": log.convergence_round,
         "convergence_time_s": log.convergence_time_s,
         "rounds": log.rounds,
-        "broadcasts": upto.broadcasts,
+        **_frame_counts(log.channel_at_agreement, net),
+        "broadcasts": None if upto is None else upto.broadcasts,
         "broadcasts_total": total.broadcasts,
-        "digests": upto.digests,
+        "digests": None if upto is None else upto.digests,
         "digests_total": total.digests,
-        "messages_full": total.broadcasts,
-        "messages_digest": total.digests,
         "message_bytes": sizes.full,
         "digest_bytes": sizes.digest,
-        "bytes_sent": upto.bytes,
+        "bytes_sent": None if upto is None else upto.bytes,
         "bytes_sent_total": total.bytes,
         "transmissions": int(net["transmissions"]),
-        "frames": int(net["frames"]),
         "receptions": int(net["receptions"]),
         **{key: int(value) for key, value in net.items() if key.startswith("drops_")},
-        "airtime_s": float(net["airtime_s"]),
         "busy_fraction": float(net["busy_fraction"]),
         "total_score": float(sum(score.path_score(s.index, s.path) for s in states)),
         "total_distance_m": float(sum(score.path_length_m(s.index, s.path) for s in states)),

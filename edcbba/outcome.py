@@ -9,7 +9,7 @@ results rows.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import networkx as nx
@@ -63,6 +63,8 @@ class RunContext:
             bundle for it (before the sends). Async mode: after every change of an
             agent's bids or winners, with the slice floor(now / round_s). None (the
             default): not called.
+        channel_counts: the channel's counters so far (`netsim.Channel.counts`); the
+            driver reads them at the moment of agreement. None: no channel counters.
     """
 
     env: simpy.Environment
@@ -77,6 +79,7 @@ class RunContext:
     min_interval_s: float = 0.0
     frame_s: float = 0.0
     on_round: Callable[[int, TeamState], None] | None = None
+    channel_counts: Callable[[], Mapping[str, float | int]] | None = None
 
 
 @dataclass
@@ -123,16 +126,20 @@ class RunLog:
         convergence_time_s: the simulated time of agreement, None if never.
         rounds: the round at whose start the run ended.
         entries: one `RoundLog` per round, the last one the round the run ended in.
-        to_agreement: sent before agreement (everything, if the team never agreed).
+        to_agreement: sent before agreement; None if the team never agreed.
         total: sent up to termination.
+        channel_at_agreement: the channel's counters at the moment of agreement (what
+            started on the air before it); None if the team never agreed or the driver
+            had no channel counters.
     """
 
     convergence_round: int | None
     convergence_time_s: float | None
     rounds: int
     entries: list[RoundLog]
-    to_agreement: Sent
+    to_agreement: Sent | None
     total: Sent
+    channel_at_agreement: Mapping[str, float | int] | None = None
 
     @property
     def converged(self) -> bool:

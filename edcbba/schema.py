@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = [
+    "AGREEMENT_MEASURES",
     "ERROR_COLUMNS",
     "OPTIONAL_TABLES",
     "RUN_DTYPES",
@@ -72,18 +73,21 @@ RUN_MEASURES = _columns(
     ("convergence_round", "Int64", "first round whose start state satisfies the oracle"),
     ("convergence_time_s", "Float64", "simulated time of agreement, s"),
     ("rounds", "Int64", "the round at whose start the run ended (async: time in round_s)"),
-    ("broadcasts", "Int64", "full messages sent up to agreement (to termination if none)"),
+    ("frames", "Int64", "frames that started on the air before agreement (NA: never agreed)"),
+    ("frames_total", "Int64", "frames on the air up to termination"),
+    ("frame_bytes", "Int64", "on-air bytes of the frames before agreement (NA: never agreed)"),
+    ("frame_bytes_total", "Int64", "on-air bytes of the frames up to termination"),
+    ("airtime_s", "Float64", "summed airtime of the frames before agreement, s (NA: never agreed)"),
+    ("airtime_s_total", "Float64", "summed airtime of the frames up to termination, s"),
+    ("broadcasts", "Int64", "full messages sent before agreement (NA: never agreed)"),
     ("broadcasts_total", "Int64", "full messages sent up to termination"),
-    ("digests", "Int64", "digest beacons sent up to agreement (to termination if none)"),
+    ("digests", "Int64", "digest beacons sent before agreement (NA: never agreed)"),
     ("digests_total", "Int64", "digest beacons sent up to termination"),
-    ("messages_full", "Int64", "full messages sent up to termination (= broadcasts_total)"),
-    ("messages_digest", "Int64", "digest beacons sent up to termination (= digests_total)"),
     ("message_bytes", "Int64", "size of one full message, bytes"),
     ("digest_bytes", "Int64", "size of one digest beacon, bytes"),
-    ("bytes_sent", "Int64", "message bytes sent up to agreement (to termination if none)"),
+    ("bytes_sent", "Int64", "message bytes sent before agreement (NA: never agreed)"),
     ("bytes_sent_total", "Int64", "message bytes sent up to termination"),
-    ("transmissions", "Int64", "messages that went on the air (first frame started)"),
-    ("frames", "Int64", "frames on the air, fragments and digests included"),
+    ("transmissions", "Int64", "messages that went on the air up to termination"),
     ("receptions", "Int64", "deliveries into receivers' inboxes"),
     ("drops_range", "Int64", "receivers out of range (or below threshold by mean power)"),
     ("drops_loss", "Int64", "receivers the loss model dropped"),
@@ -93,7 +97,6 @@ RUN_MEASURES = _columns(
     ("drops_sinr", "Int64", "receivers whose SINR fell below the threshold"),
     ("drops_mac_give_up", "Int64", "messages dropped by 802.15.4 CSMA-CA after busy CCAs"),
     ("drops_superseded", "Int64", "messages replaced in the send queue before they started"),
-    ("airtime_s", "Float64", "sum of frame airtimes, s"),
     ("busy_fraction", "Float64", "fraction of time at least one frame was on the air"),
     ("total_score", "Float64", "sum over agents of their final paths' scores"),
     ("total_distance_m", "Float64", "sum over agents of their final paths' lengths, m"),
@@ -161,6 +164,19 @@ TABLES = ("runs", *TABLE_COLUMNS)
 
 #: Tables a results folder holds only sometimes (``frames``: a batch run with --trace).
 OPTIONAL_TABLES = ("frames",)
+
+#: The measures counted up to agreement: NA in a run that never agreed, so that every
+#: mean of one is a mean over the runs that agreed (reports say n/N beside it).
+AGREEMENT_MEASURES = (
+    "convergence_round",
+    "convergence_time_s",
+    "frames",
+    "frame_bytes",
+    "airtime_s",
+    "broadcasts",
+    "digests",
+    "bytes_sent",
+)
 
 #: Column types of runs.parquet, for every known column.
 RUN_DTYPES: dict[str, str] = {

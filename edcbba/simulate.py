@@ -75,6 +75,7 @@ def simulate(
         # A full message's airtime plus the longest propagation delay within range.
         frame_s=medium.airtime_s(sizes.full) + channel.range_m / channel.propagation_speed_mps,
         on_round=on_round,
+        channel_counts=medium.counts,
     )
     log = DRIVERS[algo.mode](ctx)
     return Outcome(world, ctx.team.agents, log, medium.counts(), medium.graph(), sizes, observer)

@@ -16,7 +16,7 @@ its `SyncFeatures`, chosen once per run.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -49,6 +49,9 @@ class SyncMonitor:
     convergence_round: int | None = None
     rounds: int = 0
     log: list[RoundLog] = field(default_factory=list)
+    # The channel's counters, read once at agreement (see RunContext.channel_counts).
+    channel_counts: Callable[[], Mapping[str, float | int]] | None = None
+    at_agreement: Mapping[str, float | int] | None = None
     _quiet: int = 0
 
     def close_round(self, changed_agents: int) -> bool:
@@ -61,6 +64,9 @@ class SyncMonitor:
             team.winning_bids, team.winners, team.agents
         ):
             self.convergence_round = r
+            # Before this round's sends: every frame counted so far started before it.
+            if self.channel_counts is not None:
+                self.at_agreement = dict(self.channel_counts())
         self.rounds = r
         rule = self.termination
         return (
@@ -87,8 +93,9 @@ class SyncMonitor:
             rounds=self.rounds,
             entries=self.log,
             # Sent in the rounds before the agreed one.
-            to_agreement=total if r is None else Sent.of(self.log[:r]),
+            to_agreement=None if r is None else Sent.of(self.log[:r]),
             total=total,
+            channel_at_agreement=self.at_agreement,
         )
 
 
@@ -261,7 +268,9 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
 
 def run_sync(ctx: RunContext) -> RunLog:
     """Run the team in rounds until the termination rule ends the run."""
-    monitor = SyncMonitor(ctx.team, ctx.termination, ctx.round_s)
+    monitor = SyncMonitor(
+        ctx.team, ctx.termination, ctx.round_s, channel_counts=ctx.channel_counts
+    )
     process = ctx.env.process(sync_team(ctx, monitor))
     ctx.env.run(until=process)
     return monitor.run_log()

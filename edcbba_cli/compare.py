@@ -28,7 +28,7 @@ def compare(
     metrics: str | None = typer.Option(
         None,
         "--metrics",
-        help="measures, comma-separated [default: frames,bytes_sent_total,"
+        help="measures, comma-separated [default: frames,frame_bytes,"
         "convergence_time_s,converged]",
     ),
     fmt: str = typer.Option("md", "--format", help="md, csv, latex or json"),
@@ -36,10 +36,10 @@ def compare(
 ) -> None:
     """Mean and 95% t interval per cell and metric; with --baseline, the paired % change.
 
-    Metrics: frames (on the air to termination, digests and fragments included),
-    bytes_sent_total (message bytes to termination), convergence_time_s (time to
-    agreement, over the runs that agreed), converged (the agreement rate). Failed runs
-    are left out.
+    Default metrics (README glossary): frames (on the air up to agreement, digests and
+    fragments included), frame_bytes (their on-air bytes), convergence_time_s (time to
+    agreement), all three over the runs that agreed; converged (the agreement rate).
+    Any runs.parquet measure can be named. Failed runs are left out.
     """
     if fmt not in FORMATS:
         fail(f"--format = {fmt!r}: allowed {', '.join(FORMATS)}")

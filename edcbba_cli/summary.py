@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pandas as pd
 from rich.table import Table
 
@@ -10,19 +12,35 @@ from analysis.results import summary_frame, summary_keys
 #: Header of each measure column of :func:`analysis.results.summary_frame`.
 HEADERS = {
     "runs": "runs",
-    "converged": "converged",
+    "converged": "agreed",
     "rounds": "rounds",
-    "broadcasts": "broadcasts\nto conv.",
-    "broadcasts_total": "broadcasts\ntotal",
+    "frames": "frames to\nagreement",
+    "frames_total": "frames\ntotal",
+    "frame_bytes_total": "kB on air\ntotal",
     "total_score": "total\nscore",
 }
 
+#: Scale of a measure's printed mean (bytes as kB).
+SCALE = {"frame_bytes_total": 1e-3}
+
+
+#: The mean columns, in order.
+MEANS = [column for column in HEADERS if column not in ("runs", "converged")]
+
+
+def _mean(value: float, scale: float) -> str:
+    return "-" if math.isnan(value) else f"{value * scale:.1f}"
+
 
 def summary_table(runs: pd.DataFrame, swept: list[str]) -> Table:
-    """Per protocol and swept value: mean broadcasts, convergence rate, mean total score."""
+    """Per protocol and swept value: runs agreed, mean frames and bytes, mean total score.
+
+    Frames are every transmission on the air (digests and fragments included); frames
+    to agreement are averaged over the runs that agreed (the ``agreed`` n/N).
+    """
     keys = summary_keys(swept)
     frame = summary_frame(runs, swept)
-    table = Table(title="summary (means over replicates)")
+    table = Table(title="summary: means over runs; frames to agreement over the agreed (n/N)")
     for key in keys:
         table.add_column(".".join(key.split(".")[-2:]).replace(".", "\n"), no_wrap=True)
     for header in HEADERS.values():
@@ -34,6 +52,6 @@ def summary_table(runs: pd.DataFrame, swept: list[str]) -> Table:
             *(str(v) for v in values),
             str(n),
             f"{converged}/{n}",
-            *(f"{mean:.1f}" for mean in means),
+            *(_mean(mean, SCALE.get(column, 1.0)) for column, mean in zip(MEANS, means)),
         )
     return table

@@ -21,13 +21,14 @@ def runs() -> pd.DataFrame:
             "channel.loss.p": rng.choice([0.0, 0.3], n),
             "converged": rng.random(n) < 0.7,
             "rounds": rng.integers(3, 40, n),
-            "broadcasts": rng.integers(10, 400, n).astype(float),
-            "broadcasts_total": rng.integers(10, 900, n),
+            "frames": rng.integers(10, 400, n).astype(float),
+            "frames_total": rng.integers(10, 900, n),
+            "frame_bytes_total": rng.integers(1000, 90000, n),
             "total_score": rng.random(n) * 1000,
         }
     )
     frame["algorithm.protocol"] = frame["protocol"]
-    frame.loc[~frame["converged"], "broadcasts"] = np.nan  # no count to agreement
+    frame.loc[~frame["converged"], "frames"] = np.nan  # no count to agreement
     return frame
 
 
@@ -36,8 +37,9 @@ def direct(runs: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
         runs=("run_id", "size"),
         converged=("converged", "sum"),
         rounds=("rounds", "mean"),
-        broadcasts=("broadcasts", "mean"),
-        broadcasts_total=("broadcasts_total", "mean"),
+        frames=("frames", "mean"),
+        frames_total=("frames_total", "mean"),
+        frame_bytes_total=("frame_bytes_total", "mean"),
         total_score=("total_score", "mean"),
     ).reset_index()
 
@@ -56,8 +58,8 @@ def test_summary_frame_matches_a_direct_groupby(runs, swept):
     assert keys[0] == "protocol" and "algorithm.protocol" not in keys
     frame = summary_frame(runs, swept)
     expected = direct(runs, keys)
-    assert list(frame.columns) == [*keys, "runs", "converged", "rounds", "broadcasts",
-                                   "broadcasts_total", "total_score"]  # fmt: skip
+    assert list(frame.columns) == [*keys, "runs", "converged", "rounds", "frames",
+                                   "frames_total", "frame_bytes_total", "total_score"]  # fmt: skip
     pd.testing.assert_frame_equal(frame, expected, check_dtype=False)
     # Keys keep their dtypes: an agent count prints as 5, not 5.0.
     for key in keys:

@@ -9,9 +9,11 @@ import sys
 
 import pandas as pd
 import pytest
+from scipy import stats
 
 from analysis.results import Results, allocation_signature, reduction_percent
-from analysis.study import versus_baseline, write_study_report
+from analysis.study import VERSUS_MEASURES, versus_baseline, write_study_report
+from edcbba.compare import compare
 
 
 @pytest.fixture(scope="module")
@@ -40,6 +42,16 @@ sweep:
     return Results.load(out)
 
 
+def _paired(ours: pd.DataFrame, base: pd.DataFrame, metric: str) -> tuple[float, float, float]:
+    """Mean and 95% t interval of the per-world % change, straight from the formula."""
+    both = ours[metric].notna() & base[metric].notna()
+    x = ours[metric][both].astype(float)
+    b = base[metric][both].astype(float)
+    change = 100 * (x - b) / b
+    half = stats.t.ppf(0.975, len(change) - 1) * change.std(ddof=1) / len(change) ** 0.5
+    return change.mean(), change.mean() - half, change.mean() + half
+
+
 def test_against_cbba_matches_a_direct_computation(loss_study):
     runs, assignments = loss_study.runs, loss_study.assignments
     table = versus_baseline(runs, assignments, ["channel.loss.p"])
@@ -53,19 +65,24 @@ def test_against_cbba_matches_a_direct_computation(loss_study):
             signature[a] == signature[b] for a, b in zip(ours["run_id"], base["run_id"], strict=True)
         )
         assert row["worlds"] == 4 and row["same_allocation"] == same
-        expected = 100 * (1 - ours["broadcasts_total"].mean() / base["broadcasts_total"].mean())
-        assert row["full_fewer_total_pct"] == pytest.approx(expected)
-        expected = 100 * (1 - ours["bytes_sent_total"].mean() / base["bytes_sent_total"].mean())
-        assert row["bytes_fewer_total_pct"] == pytest.approx(expected)
-        ratio = (
-            ours["convergence_time_s"][ours["converged"]].mean()
-            / base["convergence_time_s"][base["converged"]].mean()
-        )
-        assert row["time_ratio"] == pytest.approx(ratio)
+        for metric in VERSUS_MEASURES:
+            mean, low, high = _paired(ours, base, metric)
+            assert row[f"{metric}_pct"] == pytest.approx(mean), metric
+            assert row[f"{metric}_pct_low"] == pytest.approx(low), metric
+            assert row[f"{metric}_pct_high"] == pytest.approx(high), metric
     lossless = table[table["channel.loss.p"] == 0.0].iloc[0]
     # On the ideal channel the digest protocol allocates as CBBA in every world.
     assert lossless["same_allocation"] == lossless["worlds"]
-    assert lossless["full_fewer_total_pct"] > 0
+    assert lossless["frames_total_pct"] < 0 and lossless["broadcasts_total_pct"] < 0
+
+
+def test_report_means_are_the_compare_means(loss_study, tmp_path):
+    """REPORT's table and `edcbba compare` give the same numbers for the same names."""
+    report = write_study_report(loss_study.folder, tmp_path).read_text()
+    table = compare(loss_study.runs, "channel.loss.p,protocol", metrics=["frames", "frames_total"])
+    for row in table.itertuples():
+        assert f"{row.mean:.3g}" in report, (row.metric, row.mean)
+    assert "agreed" in report and "/4 |" in report
 
 
 def test_report_has_the_section(loss_study, tmp_path):
@@ -95,18 +112,19 @@ def test_report_when_no_baseline_run_of_a_cell_agreed(loss_study, tmp_path):
     assert runs["broadcasts"].dtype == "Int64"
     stalled = (runs["protocol"] == "cbba") & (runs["channel.loss.p"] == 0.3)
     runs.loc[stalled, "converged"] = False
-    runs.loc[stalled, ["broadcasts", "convergence_round", "convergence_time_s"]] = pd.NA
+    upto = ["broadcasts", "frames", "frame_bytes", "convergence_round", "convergence_time_s"]
+    runs.loc[stalled, upto] = pd.NA
     runs.to_parquet(folder / "runs.parquet")
     report = write_study_report(folder, tmp_path / "out").read_text()
     assert "## Against CBBA on the same worlds" in report
     table = versus_baseline(
         Results.load(folder).runs, loss_study.assignments, ["channel.loss.p"]
     ).set_index("channel.loss.p")
-    # No CBBA run of the lossy cell agreed: no reduction up to agreement, no time ratio.
-    assert math.isnan(table.loc[0.3, "full_fewer_to_agreement_pct"])
-    assert math.isnan(table.loc[0.3, "time_ratio"])
-    assert not math.isnan(table.loc[0.3, "full_fewer_total_pct"])
-    assert not math.isnan(table.loc[0.0, "full_fewer_to_agreement_pct"])
+    # No CBBA run of the lossy cell agreed: no change up to agreement, none in time.
+    assert math.isnan(table.loc[0.3, "frames_pct"])
+    assert math.isnan(table.loc[0.3, "convergence_time_s_pct"])
+    assert not math.isnan(table.loc[0.3, "frames_total_pct"])
+    assert not math.isnan(table.loc[0.0, "frames_pct"])
 
 
 @pytest.fixture(scope="module")

@@ -71,11 +71,12 @@ def test_frames_parquet_matches_the_counters(folders):
     assert list(frames["run_id"].unique()) == list(runs["run_id"])
     for run in runs.itertuples():
         mine = frames[frames["run_id"] == run.run_id]
-        assert mine["frame"].nunique() == run.frames > run.transmissions  # fragments
+        assert mine["frame"].nunique() == run.frames_total > run.transmissions  # fragments
         assert mine["message"].nunique() == run.transmissions
         first = mine.drop_duplicates("frame")
         # Default level: every message went on the air, each frame with its 20-byte header.
-        assert first["bytes"].sum() == run.bytes_sent_total + 20 * run.frames
+        assert first["bytes"].sum() == run.bytes_sent_total + 20 * run.frames_total
+        assert first["bytes"].sum() == run.frame_bytes_total
         # A (message, receiver) pair is delivered iff every fragment is; else its
         # first dropped fragment's reason is the counted one.
         pairs = mine.groupby(["message", "receiver"])["outcome"].agg(

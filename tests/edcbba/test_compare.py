@@ -31,23 +31,23 @@ def hand_made_runs() -> pd.DataFrame:
                     run_id=f"{protocol}-{p}-{rep}", replicate=rep, protocol=protocol,
                     **{"algorithm.protocol": protocol, "channel.loss.p": p},
                     converged=True, convergence_time_s=float(rng.uniform(0.1, 2.0)),
-                    frames=frames, bytes_sent_total=frames * 40, error=None,
+                    frames=frames, frame_bytes=frames * 40, error=None,
                 ))  # fmt: skip
     rows.append(dict(
         run_id="stale", replicate=0, protocol="ed-cbba-stale",
         **{"algorithm.protocol": "ed-cbba-stale", "channel.loss.p": 0.0},
-        converged=True, convergence_time_s=0.7, frames=33, bytes_sent_total=1320, error=None,
+        converged=True, convergence_time_s=0.7, frames=33, frame_bytes=1320, error=None,
     ))  # fmt: skip
     runs = pd.DataFrame(rows)
     at = runs.set_index("run_id").index.get_loc
     runs.loc[at("ed-cbba-0.1-1"), ["converged", "convergence_time_s"]] = [False, None]
     runs.loc[at("ed-cbba-0.0-2"), ["frames", "error"]] = [10**6, "RuntimeError: boom"]
-    runs.loc[at("cbba-0.0-1"), "bytes_sent_total"] = 0
+    runs.loc[at("cbba-0.0-1"), "frame_bytes"] = 0
     runs = runs.drop(index=at("cbba-0.1-3")).reset_index(drop=True)  # ed-cbba 0.1 rep 3: unpaired
     return runs.astype({
         "replicate": "Int64", "protocol": "string", "algorithm.protocol": "string",
         "converged": "boolean", "convergence_time_s": "Float64", "frames": "Int64",
-        "bytes_sent_total": "Int64", "error": "string",
+        "frame_bytes": "Int64", "error": "string",
     })  # fmt: skip
 
 

@@ -85,20 +85,50 @@ def test_frame_rows_add_up_to_the_counters(case):
     assert rows and all(len(row) == len(columns) for row in rows)
     assert {row[0] for row in rows} == {run["run_id"]}
     frame = columns.index("frame")
-    assert len({row[frame] for row in rows}) == run["frames"]
+    assert len({row[frame] for row in rows}) == run["frames_total"]
     assert len({row[columns.index("message")] for row in rows}) == run["transmissions"]
     counts = _message_outcomes(rows)
     assert counts["delivered"] == run["receptions"]
     for name in OUTCOMES[1:-1]:
         assert counts[name] == run[f"drops_{name}"], name
     # Each frame has one row per agent but its sender.
-    assert len(rows) == run["frames"] * (run["n_agents"] - 1)
-    if run["frames"] == run["transmissions"]:
+    assert len(rows) == run["frames_total"] * (run["n_agents"] - 1)
+    if run["frames_total"] == run["transmissions"]:
         outcome = columns.index("outcome")
         by_row = dict.fromkeys(OUTCOMES, 0)
         for row in rows:
             by_row[row[outcome]] += 1
         assert by_row == counts
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_counts_to_agreement_are_the_frames_that_started_before_it(case):
+    """frames, frame_bytes and airtime_s: the trace's frames that started before agreement."""
+    result = run_one(_spec(case), trace=True)
+    run, columns = result.run, table_columns("frames")
+    upto = ("frames", "frame_bytes", "airtime_s", "broadcasts", "digests", "bytes_sent")
+    if not run["converged"]:  # 802.15.4 fragments at this load: never agrees
+        assert case == "fragments-802154"
+        assert all(run[name] is None for name in upto)
+        assert run["frames_total"] > 0
+        return
+    first: dict[int, tuple] = {}
+    for row in result.frames:
+        first.setdefault(row[columns.index("frame")], row)
+    start, end = columns.index("t_start_s"), columns.index("t_end_s")
+    t = run["convergence_time_s"]
+    before = [row for row in first.values() if row[start] < t]
+    if run["mode"] == "async":
+        # Async: a frame that started in the agreement's instant, ahead of the change
+        # that completed it in event order, is counted too.
+        at = [row for row in first.values() if row[start] == t]
+        before += at[: run["frames"] - len(before)]
+    assert 0 < len(before) == run["frames"] <= run["frames_total"]
+    assert sum(row[columns.index("bytes")] for row in before) == run["frame_bytes"]
+    airtime = sum(row[end] - row[start] for row in before)
+    assert run["airtime_s"] == pytest.approx(airtime, rel=1e-9)
+    assert run["broadcasts"] <= run["broadcasts_total"]
+    assert run["digests"] <= run["digests_total"]
 
 
 def test_kinds_count_the_messages_sent():
@@ -107,13 +137,13 @@ def test_kinds_count_the_messages_sent():
     columns = table_columns("frames")
     message, kind = columns.index("message"), columns.index("kind")
     kinds = {row[message]: row[kind] for row in result.frames}
-    assert sum(k == "full" for k in kinds.values()) == result.run["messages_full"]
-    assert sum(k == "digest" for k in kinds.values()) == result.run["messages_digest"] > 0
+    assert sum(k == "full" for k in kinds.values()) == result.run["broadcasts_total"]
+    assert sum(k == "digest" for k in kinds.values()) == result.run["digests_total"] > 0
 
 
 def test_fragments_are_recorded_per_frame():
     result = run_one(_spec("fragments-802154"), trace=True)
-    assert result.run["frames"] > result.run["transmissions"]
+    assert result.run["frames_total"] > result.run["transmissions"]
     sizes = {row[table_columns("frames").index("bytes")] for row in result.frames}
     assert max(sizes) <= 60
 
