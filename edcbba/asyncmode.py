@@ -219,7 +219,7 @@ class _AsyncAgent:
             moved, asked = acbba_apply(
                 self.index, self.bids, self.winners, self.times, message.sender,
                 message.bids, message.winners, message.times, self.env.now,
-                self.features.vouches,
+                self.features.vouches, sent_s=message.sent_s,
             )  # fmt: skip
             rebroadcast |= asked
             if moved:

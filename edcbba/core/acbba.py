@@ -1,21 +1,22 @@
 """Asynchronous consensus: the ACBBA decision rules (Johnson, Ponda, Choi & How 2011).
 
 In asynchronous mode a timestamp belongs to a task, not to an agent: ``bid_times[j]`` is
-when the winning bid on task j was made (or when the entry was last reset). Receiver i,
-sender k, task j; m and n are other agents. Each cell says what to do with the entry
-(update to the sender's (y, z, t), leave it, reset it, or leave it and re-stamp it) and
-whether the receiver should rebroadcast.
+when the winning bid on task j was made (or last confirmed, or when the entry was last
+reset). Receiver i, sender k, task j; m and n are other agents. Each cell says what to do
+with the entry (update to the sender's (y, z, t), leave it, reset it, or leave it and
+re-stamp it) and whether the receiver should rebroadcast.
 
-The table implemented, row by row (U update, L leave, R rebroadcast, NR none; "y>" means
-the sender's bid wins, equal bids going to the lower agent index as everywhere in this
-project, so "y=" never arises; t compares t_kj with t_ij):
+The table implemented, row by row (U update, C update confirmed (below), L leave, R
+rebroadcast, NR none; "y>" means the sender's bid wins, equal bids going to the lower
+agent index as everywhere in this project, so "y=" never arises; t compares t_kj with
+t_ij):
 
 | z_kj | z_ij | action |
 |---|---|---|
-| k | i | y> -> U&R; else leave, re-stamp own bid now, R |
+| k | i | y> -> C&R; else leave, re-stamp own bid now, R |
 | k | k | t> -> U&R; else L&NR |
-| k | m | y> -> U&R; y< and t> -> U&R; y< and t<= -> L&R |
-| k | none | U&R |
+| k | m | y> -> C&R; y< and t> -> C&R; y< and t<= -> L&R |
+| k | none | C&R |
 | i | i | L&NR |
 | i | k | reset (stamped now) & R |
 | i | m | L&R |
@@ -30,8 +31,33 @@ project, so "y=" never arises; t compares t_kj with t_ij):
 | none | m | t> -> U&R; else L&NR |
 | none | none | L&NR |
 
+C ("update confirmed", :data:`CONFIRM`) takes the sender's claim on its own bid and, when
+the claim's time is not newer than the entry it replaces, stamps it with the time the
+sender sent the message (``sent_s``): a message in which k names itself shows that k still
+held the bid when it sent it. Where the claim is newer it keeps its own time, so C is U
+wherever the paper's U already settles the matter by time.
+
 Where this table departs from Johnson et al.'s, and why:
 
+- Rows (k, i), (k, m) and (k, none) confirm the claim they take (C instead of U). The
+  paper takes the sender's (y, z, t) as it is, so a claim that wins on its bid against a
+  newer entry travels on with its old time and loses, one agent further, to the time
+  tests of rows (m, n) and (m, i). Two holders of one task then alternate for ever at
+  the agents between them: each message of the higher, older holder reverts its
+  neighbours to its claim (row (k, m), y> and t<), the claim loses one hop on (row
+  (m, n), y> and t<), and the lower, newer holder leaves it (row (m, i), y> and t<).
+  The higher holder would end it by re-stamping its bid (row (m, i), y<) if it heard
+  its rival's claim, but its neighbours get the rival's claim and its own message in
+  the same batch, apply both, and send once per ``min_interval_s``
+  (``edcbba.asyncmode``): what they send is its claim, the last they took. Confirmed,
+  the claim carries its holder's sending time, newer than the entry it beat, and the
+  rest of the team decides as the holder's neighbours did. Johnson's 2012 thesis
+  revises rows (k, i) and (m, i) in the same spirit (as a public reimplementation of
+  its Table 4.1 reads it: the winning bid is stamped just past the losing one). The
+  sending time is used here instead: a time just past the loser's can be later than
+  the holder's own next bid on the task, which row (k, k) would then never take, and
+  it is given only to a claim its holder sent, not to a relayed one (row (m, i)), which
+  may be a bid released since.
 - Row (m, m) with an older incoming time leaves the entry and rebroadcasts: the sender
   evidently missed newer information.
 - Rows (k, m) and (m, n) compare the bids first, then the times, as written above.
@@ -47,14 +73,13 @@ Where this table departs from Johnson et al.'s, and why:
   does for a lower incoming bid.
 
 Protocols that vouch for their bids (``AsyncFeatures.vouches``: the loss-robust
-``ed-cbba-digest``) depart once more, in what is sent rather than in the table: an agent
-stamps its own standing bids with the sending time (``edcbba.asyncmode._vouched``).
-Otherwise an old, higher bid that is still held loses, at its rival holder, to the time
-test of row (m, i), and the two claims alternate for ever at the agents between them.
-For them an update that changes only the time (same winner, same bid) asks for no
-rebroadcast. ACBBA itself (``cbba`` in async mode) does not vouch: it rebroadcasts
-whenever the rules say, and vouched times would echo through the team for ever; it keeps
-the table above, and its rare two-holder livelocks with it.
+``ed-cbba-digest``) go further, in what is sent rather than in the table: an agent
+stamps its own standing bids with the sending time (``edcbba.asyncmode._vouched``), so
+every claim it sends is confirmed, not only those a receiver takes against a newer
+entry (for them C and U are the same). For them an update that changes only the time
+(same winner, same bid) asks for no rebroadcast. ACBBA itself (``cbba`` in async mode)
+does not vouch: it rebroadcasts whenever the rules say, and vouched times would echo
+through the team for ever.
 """
 
 from __future__ import annotations
@@ -66,7 +91,7 @@ import numpy as np
 from edcbba.core.consensus import NOBODY, OTHER, RECEIVER, SENDER, _classify
 from edcbba.core.state import NO_WINNER
 
-LEAVE, UPDATE, RESET, RESTAMP = 0, 1, 2, 3
+LEAVE, UPDATE, RESET, RESTAMP, CONFIRM = 0, 1, 2, 3, 4
 
 
 def acbba_action(
@@ -83,15 +108,16 @@ def acbba_action(
         same_time: t_kj == t_ij.
     """
     if z_kj == SENDER:
+        # The sender's claim on its own bid, against another entry: confirmed if taken.
         if z_ij == RECEIVER:
-            return (UPDATE, True) if outbid else (RESTAMP, True)
+            return (CONFIRM, True) if outbid else (RESTAMP, True)
         if z_ij == SENDER:
             return (UPDATE, True) if newer else (LEAVE, False)
         if z_ij == OTHER:
             if outbid or newer:
-                return UPDATE, True
+                return CONFIRM, True
             return LEAVE, True
-        return UPDATE, True
+        return CONFIRM, True
     if z_kj == RECEIVER:
         if z_ij == RECEIVER:
             return LEAVE, False
@@ -188,8 +214,13 @@ def acbba_apply(
     times_k: np.ndarray,
     now_s: float,
     quiet_refresh: bool = False,
+    sent_s: float | None = None,
 ) -> tuple[bool, bool]:
     """Merge one message into an agent's (y, z, t), in place.
+
+    ``sent_s``: when the sender sent the message, the time a confirmed claim (action
+    :data:`CONFIRM`) is stamped with if its own time is not newer than the entry it
+    replaces; None leaves confirmed claims their own times (plain updates).
 
     Returns:
         ``(changed, rebroadcast)``: whether y or z changed, and whether any cell asked
@@ -199,10 +230,15 @@ def acbba_apply(
         index, sender, bids, winners, times, bids_k, winners_k, times_k, quiet_refresh
     )
     before_bids, before_winners = bids.copy(), winners.copy()
-    update = actions == UPDATE
-    bids[update] = bids_k[update]
-    winners[update] = winners_k[update]
-    times[update] = times_k[update]
+    taken = (actions == UPDATE) | (actions == CONFIRM)
+    taken_times = times_k
+    if sent_s is not None:
+        # A confirmed claim not newer than the entry it replaces is as new as the message.
+        late = (actions == CONFIRM) & (times_k <= times)
+        taken_times = np.where(late, np.maximum(times_k, sent_s), times_k)
+    bids[taken] = bids_k[taken]
+    winners[taken] = winners_k[taken]
+    times[taken] = taken_times[taken]
     reset = actions == RESET
     bids[reset] = 0.0
     winners[reset] = NO_WINNER
@@ -213,6 +249,7 @@ def acbba_apply(
 
 
 __all__ = [
+    "CONFIRM",
     "LEAVE",
     "NOBODY",
     "OTHER",

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from edcbba.core.acbba import RESET, UPDATE, acbba_decide
+from edcbba.core.acbba import CONFIRM, RESET, UPDATE, acbba_decide
 from edcbba.core.consensus import would_change
 from edcbba.core.state import TeamState
 from edcbba.messages import AsyncState, StateMessage, stack_states
@@ -261,7 +261,7 @@ class AsyncEvidence(NoAsyncEvidence):
                     message.sender, index, message.bids, message.winners, message.times,
                     mine.bids, mine.winners, mine.times,
                 )  # fmt: skip
-                return bool(np.any((actions == UPDATE) | (actions == RESET)))
+                return bool(np.any(np.isin(actions, (UPDATE, CONFIRM, RESET))))
         return False
 
 

@@ -5,7 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from edcbba.core.acbba import LEAVE, RESET, RESTAMP, UPDATE, acbba_apply, acbba_decide
+from edcbba.core.acbba import (
+    CONFIRM,
+    LEAVE,
+    RESET,
+    RESTAMP,
+    UPDATE,
+    acbba_action,
+    acbba_apply,
+    acbba_decide,
+)
+from edcbba.core.consensus import NOBODY, OTHER, RECEIVER, SENDER
 from edcbba.core.state import NO_WINNER
 
 I, K, M, N = 0, 1, 2, 3
@@ -13,16 +23,18 @@ NONE = NO_WINNER
 
 # (z_kj, z_ij, y_kj, y_ij, t_kj, t_ij, expected action, expected rebroadcast)
 CASES = {
-    "k,i: sender outbids -> U&R": (K, I, 9, 5, 1, 1, UPDATE, True),
+    "k,i: sender outbids -> confirm & R": (K, I, 9, 5, 1, 1, CONFIRM, True),
     "k,i: equal bids, k > i loses -> restamp own & R": (K, I, 5, 5, 1, 1, RESTAMP, True),
     "k,i: sender lower -> restamp own & R": (K, I, 3, 5, 2, 1, RESTAMP, True),
     "k,k: newer -> U&R": (K, K, 3, 5, 2, 1, UPDATE, True),
     "k,k: same time -> L&NR": (K, K, 3, 3, 1, 1, LEAVE, False),
     "k,k: older -> L&NR": (K, K, 9, 3, 1, 2, LEAVE, False),
-    "k,m: outbids -> U&R": (K, M, 9, 5, 1, 2, UPDATE, True),
-    "k,m: lower but newer -> U&R": (K, M, 3, 5, 2, 1, UPDATE, True),
+    "k,m: outbids (older) -> confirm & R": (K, M, 9, 5, 1, 2, CONFIRM, True),
+    "k,m: outbids, newer -> confirm & R": (K, M, 9, 5, 2, 1, CONFIRM, True),
+    "k,m: lower but newer -> confirm & R": (K, M, 3, 5, 2, 1, CONFIRM, True),
     "k,m: lower and not newer -> L&R": (K, M, 3, 5, 1, 1, LEAVE, True),
-    "k,none -> U&R": (K, NONE, 3, 0, 1, 1, UPDATE, True),
+    "k,none -> confirm & R": (K, NONE, 3, 0, 1, 1, CONFIRM, True),
+    "k,none: older -> confirm & R": (K, NONE, 3, 0, 1, 2, CONFIRM, True),
     "i,i -> L&NR": (I, I, 5, 5, 1, 1, LEAVE, False),
     "i,k -> reset & R": (I, K, 5, 5, 1, 1, RESET, True),
     "i,m -> L&R": (I, M, 5, 6, 2, 1, LEAVE, True),
@@ -104,3 +116,51 @@ def test_a_newer_time_on_the_same_bid_is_taken_but_not_rebroadcast():
             np.array([6.0]), np.array([zk]), np.array([4.0]), quiet_refresh=True,
         )  # fmt: skip
         assert int(actions[0]) == UPDATE and asks[0]
+
+
+def test_a_claim_its_holder_sends_against_a_newer_entry_carries_the_sending_time():
+    # Task 0: (k, m), k's higher bid made at 1 beats m's entry made at 3; task 1: (k, i),
+    # the same against the receiver's own bid; task 2: (k, none) against a reset at 3;
+    # task 3: (k, m), k's lower bid but newer (5 > 3) keeps its own time.
+    bids = np.array([5.0, 5.0, 0.0, 5.0])
+    winners = np.array([M, I, NONE, M])
+    times = np.array([3.0, 3.0, 3.0, 3.0])
+    changed, asks = acbba_apply(
+        I, bids, winners, times, K,
+        np.array([9.0, 9.0, 9.0, 4.0]), np.array([K, K, K, K]), np.array([1.0, 1.0, 1.0, 5.0]),
+        10.0, sent_s=6.0,
+    )  # fmt: skip
+    assert changed and asks
+    assert bids.tolist() == [9.0, 9.0, 9.0, 4.0]
+    assert winners.tolist() == [K, K, K, K]
+    # Not newer than what it replaced: as new as the message (sent at 6), not its bid.
+    assert times.tolist() == [6.0, 6.0, 6.0, 5.0]
+
+
+def test_only_a_claim_on_the_senders_own_bid_is_confirmed():
+    # (m, n): a relayed claim of m that wins is taken with its own time, sent_s or not;
+    # (k, k): the sender's newer entry on its own claim likewise.
+    bids = np.array([5.0, 5.0])
+    winners = np.array([N, K])
+    times = np.array([1.0, 1.0])
+    acbba_apply(
+        I, bids, winners, times, K,
+        np.array([9.0, 6.0]), np.array([M, K]), np.array([2.0, 2.0]), 10.0, sent_s=6.0,
+    )  # fmt: skip
+    assert winners.tolist() == [M, K] and times.tolist() == [2.0, 2.0]
+
+
+def test_without_a_sending_time_a_confirmed_claim_keeps_its_own():
+    bids, winners, times = np.array([5.0]), np.array([M]), np.array([3.0])
+    acbba_apply(
+        I, bids, winners, times, K, np.array([9.0]), np.array([K]), np.array([1.0]), 10.0,
+    )  # fmt: skip
+    assert winners.tolist() == [K] and times.tolist() == [1.0]
+
+
+@pytest.mark.parametrize("zi", [RECEIVER, OTHER, NOBODY])
+def test_every_update_to_the_senders_own_claim_against_another_entry_is_confirmed(zi):
+    for flags in np.ndindex(2, 2, 2, 2):
+        same_other, outbid, newer, same_time = (bool(f) for f in flags)
+        action, _ = acbba_action(SENDER, zi, same_other, outbid, newer, same_time)
+        assert action != UPDATE

@@ -69,9 +69,9 @@ def test_a_delivery_that_arrives_as_another_event_wakes_the_agent_is_not_lost(
     applied, radios = [0], {}
     apply, handle = asyncmode.acbba_apply, asyncmode._AsyncAgent.handle_arrived
 
-    def counting_apply(*args):
+    def counting_apply(*args, **kwargs):
         applied[0] += 1
-        return apply(*args)
+        return apply(*args, **kwargs)
 
     def noting_radio(self, changed):
         radios[self.index] = self.radio
@@ -89,3 +89,4 @@ def test_a_delivery_that_arrives_as_another_event_wakes_the_agent_is_not_lost(
     assert outcome.channel["receptions"] > 1000
     # No digests in these protocols: every delivery is a full message to apply.
     assert applied[0] + left == outcome.channel["receptions"]
+

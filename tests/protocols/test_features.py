@@ -13,8 +13,14 @@ from __future__ import annotations
 import numpy as np
 
 from edcbba.core.state import NO_WINNER, TeamState
-from edcbba.messages import StateMessage
-from edcbba.protocols.features import NoEvidence, NoPruning, SentHistory, covered_relays
+from edcbba.messages import AsyncState, StateMessage
+from edcbba.protocols.features import (
+    AsyncEvidence,
+    NoEvidence,
+    NoPruning,
+    SentHistory,
+    covered_relays,
+)
 from netsim import Delivery
 
 N = 4  # relay 0; senders 1 and 2; agent 3 a neighbour of all
@@ -95,6 +101,19 @@ def test_stale_evidence_flags_a_receiver_whatever_the_order_of_its_messages():
     # A message built before agent 0's broadcast says nothing about it.
     early = Delivery(1, 0, _sent(1, 0, [0.0, 3.0], [NO_WINNER, 1]), 100, 0.0, 0.1)
     assert not history.stale([[early], [], [], []], N, break_ties=False).any()
+
+
+def test_async_stale_evidence_counts_a_claim_the_sender_would_still_confirm():
+    # Agent 0 sent its bid 9 on task 0 (made at 1). Neighbour 1, building a message well
+    # after that, still names agent 2 with a lower bid made at 3: it would take agent 0's
+    # claim (row (k, m), confirmed), so it missed that broadcast.
+    mine = AsyncState(0, np.array([9.0]), np.array([0]), np.array([1.0]), 1.0)
+    evidence = AsyncEvidence()
+    evidence.sent(mine)
+    missed = AsyncState(1, np.array([5.0]), np.array([2]), np.array([3.0]), 2.0)
+    assert evidence.stale(0, missed, frame_s=0.1)
+    heard = AsyncState(1, np.array([9.0]), np.array([0]), np.array([1.0]), 2.0)
+    assert not evidence.stale(0, heard, frame_s=0.1)
 
 
 def test_the_do_nothing_features_do_nothing():
