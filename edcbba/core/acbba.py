@@ -25,7 +25,7 @@ t_ij):
 | m | k | U&R |
 | m | m | t> -> U&R; t= -> L&NR; t< -> L&R |
 | m | n | y> and t>= -> U&R; y< and t> -> U&R; y< and t<= -> L&R; y> and t< -> L&R |
-| m | none | t> -> U&R; else L&R |
+| m | none | t>= -> U&R; t< -> L&R |
 | none | i | leave, re-stamp own bid now, R |
 | none | k | U&R |
 | none | m | t> -> U&R; else L&NR |
@@ -64,7 +64,10 @@ Where this table departs from Johnson et al.'s, and why:
 - Rows (m, i) and (m, none) compare times too. A bid that m made and later released
   still circulates with its old time; compared on bids alone it would override newer
   entries at every agent it reaches, and the team would never settle. A relayed claim
-  older than the receiver's entry is left, and the receiver rebroadcasts its own.
+  older than the receiver's entry is left, and the receiver rebroadcasts its own. In
+  row (m, none) equal times go to the claim, as in row (none, m): entries stamped "now"
+  at the same instant tie, and with each side keeping its own the two views stayed
+  apart for good, every message answered by no change.
 - Row (none, i) re-stamps the receiver's own bid before rebroadcasting it (ACBBA: leave
   and rebroadcast). With its old time the holder's claim would lose, at every third
   agent, to a reset made a moment after the bid, while the holder keeps the task and
@@ -144,8 +147,9 @@ def acbba_action(
             if not outbid and newer:
                 return UPDATE, True
             return LEAVE, True
-        # z_ij none: a relayed claim older than our empty entry is a released bid.
-        return (UPDATE, True) if newer else (LEAVE, True)
+        # z_ij none: a relayed claim older than our empty entry is a released bid; on
+        # equal times the claim wins, as in row (none, m).
+        return (UPDATE, True) if (newer or same_time) else (LEAVE, True)
     # z_kj none
     if z_ij == RECEIVER:
         # Still in our bundle: claim it anew, or a reset newer than our bid wins everywhere.
