@@ -90,3 +90,31 @@ def test_a_delivery_that_arrives_as_another_event_wakes_the_agent_is_not_lost(
     # No digests in these protocols: every delivery is a full message to apply.
     assert applied[0] + left == outcome.channel["receptions"]
 
+
+def _async_loss_world(seed: int, protocol: str, max_rounds: int):
+    """The async-loss layout, lossless, one protocol, ended at agreement."""
+    from pathlib import Path
+
+    import yaml
+
+    data = yaml.safe_load((Path(__file__).parents[2] / "scenarios" / "async-loss.yaml").read_text())
+    data.pop("sweep")
+    data["seed"] = seed
+    data["algorithm"].update(protocol=protocol, termination="oracle", max_rounds=max_rounds)
+    data["channel"]["loss"]["p"] = 0.0
+    return scenario(yaml.safe_dump(data))
+
+
+@pytest.mark.parametrize("replicate", [0, 2, 4, 13, 22])
+def test_acbba_storm_worlds_agree(replicate):
+    """Five lossless async-loss worlds (seed 4242) where ACBBA once stormed to the cap.
+
+    Two holders of a task alternated at the agents between them, 90,000 to 114,000
+    frames, 3 to 7 tasks held twice at the end: the higher, older claim, taken from its
+    holder by its neighbours, lost one hop on to the lower, newer one. Taken confirmed
+    (stamped with its holder's sending time) it wins there too; agreement now comes
+    within about 2 s.
+    """
+    run = run_one(RunSpec(_async_loss_world(4242, "cbba", 20), replicate)).run
+    assert run["converged"] and run["conflicts"] == 0
+    assert run["convergence_time_s"] < 5.0
