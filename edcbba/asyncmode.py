@@ -215,7 +215,9 @@ class _AsyncAgent:
                 mismatch |= not same
                 matched |= same
                 continue
-            saw_stale |= self.features.evidence.stale(self.index, message, self.ctx.frame_s)
+            saw_stale |= self.features.evidence.stale(
+                self.index, message, self.ctx.frame_s, self.features.vouches
+            )
             moved, asked = acbba_apply(
                 self.index, self.bids, self.winners, self.times, message.sender,
                 message.bids, message.winners, message.times, self.env.now,

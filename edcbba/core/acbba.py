@@ -19,7 +19,7 @@ t_ij):
 | k | none | C&R |
 | i | i | L&NR |
 | i | k | reset (stamped now) & R |
-| i | m | L&R |
+| i | m | t> -> reset (stamped now) & R; else L&R |
 | i | none | L&R (own empty entry restamped now) |
 | m | i | y> and t>= -> U&R; y> and t< -> L&R; else leave, re-stamp own bid now, R |
 | m | k | U&R |
@@ -58,6 +58,15 @@ Where this table departs from Johnson et al.'s, and why:
   the holder's own next bid on the task, which row (k, k) would then never take, and
   it is given only to a claim its holder sent, not to a relayed one (row (m, i)), which
   may be a bid released since.
+- Row (i, m) answers a claim naming the receiver that is newer than the receiver's own
+  entry with an empty entry stamped now, as rows (i, k) and (i, none) do (the paper
+  leaves and rebroadcasts). Such a claim is a copy of the receiver's own claim from
+  before it gave the task up for a claim with an older time (a neighbour may have
+  confirmed the copy at one of the receiver's messages). Rebroadcast, the older entry
+  loses to the copy wherever the two meet (row (m, n), y< and t>), and the copies
+  circulate for good around the agent they name. The empty entry is newer than every
+  copy; the holder, if any, re-stamps its bid when it hears it (row (none, i)), and its
+  neighbours confirm it.
 - Row (m, m) with an older incoming time leaves the entry and rebroadcasts: the sender
   evidently missed newer information.
 - Rows (k, m) and (m, n) compare the bids first, then the times, as written above.
@@ -80,9 +89,12 @@ Protocols that vouch for their bids (``AsyncFeatures.vouches``: the loss-robust
 stamps its own standing bids with the sending time (``edcbba.asyncmode._vouched``), so
 every claim it sends is confirmed, not only those a receiver takes against a newer
 entry (for them C and U are the same). For them an update that changes only the time
-(same winner, same bid) asks for no rebroadcast. ACBBA itself (``cbba`` in async mode)
-does not vouch: it rebroadcasts whenever the rules say, and vouched times would echo
-through the team for ever.
+(same winner, same bid) asks for no rebroadcast, and row (i, m) leaves and rebroadcasts
+as in the paper: copies of a vouching agent's claims carry its sending times, newer
+than the claim it gave the task up for, so the reset would answer every copy still in
+flight, and the agent would bid again on the task it had just given up. ACBBA itself
+(``cbba`` in async mode) does not vouch: it rebroadcasts whenever the rules say, and
+vouched times would echo through the team for ever.
 """
 
 from __future__ import annotations
@@ -127,7 +139,8 @@ def acbba_action(
         if z_ij == SENDER:
             return RESET, True
         if z_ij == OTHER:
-            return LEAVE, True
+            # A copy of our own claim newer than what replaced it: answer with "none, now".
+            return (RESET, True) if newer else (LEAVE, True)
         return RESTAMP, True
     if z_kj == OTHER:
         if z_ij == RECEIVER:
@@ -182,12 +195,13 @@ def acbba_decide(
     bids_k: np.ndarray,
     winners_k: np.ndarray,
     times_k: np.ndarray,
-    quiet_refresh: bool = False,
+    vouched: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per task: the ACBBA action and whether it calls for a rebroadcast.
 
-    ``quiet_refresh``: an update that only moves the time asks for no rebroadcast (for
-    agents that vouch for their bids when they send; see the module docstring).
+    ``vouched``: the agents vouch for their bids when they send (see the module
+    docstring): an update that only moves the time asks for no rebroadcast, and row
+    (i, m) leaves.
     """
     zk_cls = _classify(winners_k, receiver, sender)
     zi_cls = _classify(winners_i, receiver, sender)
@@ -198,12 +212,15 @@ def acbba_decide(
     index = index * 2 + (times_k > times_i)
     index = index * 2 + (times_k == times_i)
     actions, rebroadcast = _ACTIONS[index], _REBROADCAST[index]
-    if not quiet_refresh:
+    if not vouched:
         return actions, rebroadcast
     # An update that only moves the time (same winner, same bid) is no news: with
     # holders vouching for their bids when they send, rebroadcasting it would echo
     # every message through the whole team for ever.
     refresh = (actions == UPDATE) & (winners_k == winners_i) & (bids_k == bids_i)
+    # Row (i, m): a vouched copy of our own claim is always the newer entry.
+    refute = (actions == RESET) & (zk_cls == RECEIVER) & (zi_cls == OTHER)
+    actions = np.where(refute, LEAVE, actions)
     return actions, rebroadcast & ~refresh
 
 
@@ -217,7 +234,7 @@ def acbba_apply(
     winners_k: np.ndarray,
     times_k: np.ndarray,
     now_s: float,
-    quiet_refresh: bool = False,
+    vouched: bool = False,
     sent_s: float | None = None,
 ) -> tuple[bool, bool]:
     """Merge one message into an agent's (y, z, t), in place.
@@ -231,7 +248,7 @@ def acbba_apply(
         for a rebroadcast.
     """
     actions, rebroadcast = acbba_decide(
-        index, sender, bids, winners, times, bids_k, winners_k, times_k, quiet_refresh
+        index, sender, bids, winners, times, bids_k, winners_k, times_k, vouched
     )
     before_bids, before_winners = bids.copy(), winners.copy()
     taken = (actions == UPDATE) | (actions == CONFIRM)

@@ -233,7 +233,7 @@ class NoAsyncEvidence:
     def sent(self, message: AsyncState) -> None:
         """The agent broadcast ``message``: nothing to remember."""
 
-    def stale(self, index: int, message: AsyncState, frame_s: float) -> bool:
+    def stale(self, index: int, message: AsyncState, frame_s: float, vouched: bool = False) -> bool:
         """Does ``message`` show its sender missed this agent's last broadcast? Never."""
         return False
 
@@ -248,18 +248,19 @@ class AsyncEvidence(NoAsyncEvidence):
         self.history.append(message)
         del self.history[:-2]
 
-    def stale(self, index: int, message: AsyncState, frame_s: float) -> bool:
+    def stale(self, index: int, message: AsyncState, frame_s: float, vouched: bool = False) -> bool:
         """Does ``message`` show its sender missed this agent's last broadcast?
 
         The sender built its message after our last broadcast reached it (one frame
         time, ``frame_s``); if that broadcast would still change its view, it never
-        arrived.
+        arrived. ``vouched``: the agents vouch for their bids (the rules they apply,
+        `edcbba.core.acbba.acbba_decide`).
         """
         for mine in reversed(self.history):
             if mine.sent_s + frame_s < message.sent_s:
                 actions, _ = acbba_decide(
                     message.sender, index, message.bids, message.winners, message.times,
-                    mine.bids, mine.winners, mine.times,
+                    mine.bids, mine.winners, mine.times, vouched,
                 )  # fmt: skip
                 return bool(np.any(np.isin(actions, (UPDATE, CONFIRM, RESET))))
         return False

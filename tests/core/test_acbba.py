@@ -37,7 +37,9 @@ CASES = {
     "k,none: older -> confirm & R": (K, NONE, 3, 0, 1, 2, CONFIRM, True),
     "i,i -> L&NR": (I, I, 5, 5, 1, 1, LEAVE, False),
     "i,k -> reset & R": (I, K, 5, 5, 1, 1, RESET, True),
-    "i,m -> L&R": (I, M, 5, 6, 2, 1, LEAVE, True),
+    "i,m: a copy of our claim newer than our entry -> reset & R": (I, M, 5, 6, 2, 1, RESET, True),
+    "i,m: same time -> L&R": (I, M, 5, 6, 1, 1, LEAVE, True),
+    "i,m: older -> L&R": (I, M, 5, 6, 1, 2, LEAVE, True),
     "i,none -> restamp empty & R": (I, NONE, 5, 0, 1, 1, RESTAMP, True),
     "m,i: outbids, same time -> U&R": (M, I, 9, 5, 1, 1, UPDATE, True),
     "m,i: outbids, newer -> U&R": (M, I, 9, 5, 2, 1, UPDATE, True),
@@ -99,7 +101,7 @@ def test_apply_updates_resets_and_restamps():
 
 def test_a_newer_time_on_the_same_bid_is_taken_but_not_rebroadcast():
     # (k, k) and (m, m): same winner and bid, newer time (a holder vouching for its bid).
-    # Without quiet_refresh the table's own rebroadcast stands.
+    # Without vouched the table's own rebroadcast stands.
     _, asks = acbba_decide(
         I, K, np.array([5.0]), np.array([K]), np.array([1.0]),
         np.array([5.0]), np.array([K]), np.array([4.0]),
@@ -108,13 +110,13 @@ def test_a_newer_time_on_the_same_bid_is_taken_but_not_rebroadcast():
     for zk in (K, M):
         actions, asks = acbba_decide(
             I, K, np.array([5.0]), np.array([zk]), np.array([1.0]),
-            np.array([5.0]), np.array([zk]), np.array([4.0]), quiet_refresh=True,
+            np.array([5.0]), np.array([zk]), np.array([4.0]), vouched=True,
         )  # fmt: skip
         assert int(actions[0]) == UPDATE and not asks[0]
         # A changed bid with a newer time is news.
         actions, asks = acbba_decide(
             I, K, np.array([5.0]), np.array([zk]), np.array([1.0]),
-            np.array([6.0]), np.array([zk]), np.array([4.0]), quiet_refresh=True,
+            np.array([6.0]), np.array([zk]), np.array([4.0]), vouched=True,
         )  # fmt: skip
         assert int(actions[0]) == UPDATE and asks[0]
 
@@ -165,3 +167,20 @@ def test_every_update_to_the_senders_own_claim_against_another_entry_is_confirme
         same_other, outbid, newer, same_time = (bool(f) for f in flags)
         action, _ = acbba_action(SENDER, zi, same_other, outbid, newer, same_time)
         assert action != UPDATE
+
+
+def test_a_newer_copy_of_our_own_claim_is_answered_with_an_empty_entry_unless_vouched():
+    # The receiver gave task 0 up for m's claim made at 2; a neighbour still has the
+    # receiver's own claim, confirmed at 3.
+    args = (np.array([6.0]), np.array([M]), np.array([2.0]))
+    bids, winners, times = (a.copy() for a in args)
+    changed, asks = acbba_apply(
+        I, bids, winners, times, K, np.array([5.0]), np.array([I]), np.array([3.0]), 10.0,
+    )  # fmt: skip
+    assert changed and asks
+    assert (bids[0], winners[0], times[0]) == (0.0, NONE, 10.0)
+    # Vouching agents' copies always carry their sending times: leave, as in the paper.
+    actions, asks = acbba_decide(
+        I, K, *args, np.array([5.0]), np.array([I]), np.array([3.0]), vouched=True
+    )
+    assert int(actions[0]) == LEAVE and asks[0]

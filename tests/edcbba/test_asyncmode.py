@@ -118,3 +118,15 @@ def test_acbba_storm_worlds_agree(replicate):
     run = run_one(RunSpec(_async_loss_world(4242, "cbba", 20), replicate)).run
     assert run["converged"] and run["conflicts"] == 0
     assert run["convergence_time_s"] < 5.0
+
+
+def test_acbba_gives_up_a_task_for_good():
+    """The shipped async-loss seed, lossless, replicate 7: a claim given up stayed alive.
+
+    Agent 1 gave a task up for a claim made before its own last message, whose copies
+    of its claim its neighbours had confirmed; those copies, the newer entries, went on
+    beating the claim it had taken, around it, for good. Row (i, m) now answers them with
+    an empty entry stamped now.
+    """
+    run = run_one(RunSpec(_async_loss_world(60, "cbba", 20), 7)).run
+    assert run["converged"] and run["conflicts"] == 0
