@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from analysis.results import allocation_signature, markdown_table, open_report
 from analysis.study_figures import METRICS, key_label, plot_study
