@@ -153,10 +153,16 @@ def _with_interval(table: pd.DataFrame) -> pd.DataFrame:
     for metric in VERSUS_MEASURES:
         mean, low, high = (shown.pop(f"{metric}_pct{s}") for s in ("", "_low", "_high"))
         shown[f"{metric} %"] = [
-            "-" if np.isnan(m) else f"{m:+.1f}" + ("" if np.isnan(lo) else f" [{lo:+.1f}, {hi:+.1f}]")
-            for m, lo, hi in zip(mean, low, high, strict=True)
+            _change(m, lo, hi) for m, lo, hi in zip(mean, low, high, strict=True)
         ]
     return shown
+
+
+def _change(mean: float, low: float, high: float) -> str:
+    """``+1.2 [-0.3, +2.7]``; ``-`` where nothing paired, no interval from one world."""
+    if np.isnan(mean):
+        return "-"
+    return f"{mean:+.1f}" + ("" if np.isnan(low) else f" [{low:+.1f}, {high:+.1f}]")
 
 
 def _agreed(table: pd.DataFrame) -> list[str]:

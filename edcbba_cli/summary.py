@@ -52,6 +52,9 @@ def summary_table(runs: pd.DataFrame, swept: list[str]) -> Table:
             *(str(v) for v in values),
             str(n),
             f"{converged}/{n}",
-            *(_mean(mean, SCALE.get(column, 1.0)) for column, mean in zip(MEANS, means)),
+            *(
+                _mean(mean, SCALE.get(column, 1.0))
+                for column, mean in zip(MEANS, means, strict=True)
+            ),
         )
     return table
