@@ -88,6 +88,9 @@ def gilbert_elliott_from_means(section: dict[str, object]) -> dict[str, object]:
 class LossModel:
     """Base of the loss models: draws one frame's outcomes at every node.
 
+    Every frame is drawn at its start, ``start_s`` (simulated seconds, never
+    decreasing for one sender).
+
     Args:
         config: The loss parameters.
         sender_rngs: One stream per sender (node ``a`` draws from ``sender_rngs[a]``).
@@ -107,13 +110,16 @@ class LossModel:
         self._neighbours = neighbours
         self._n = len(neighbours)
 
-    def kept(self, sender: int) -> np.ndarray:
-        """Draw one frame of `sender` and return the kept mask over all nodes (True = kept)."""
+    def kept(self, sender: int, start_s: float) -> np.ndarray:
+        """Draw one frame of `sender` starting at `start_s`; return the kept mask over all nodes.
+
+        True = kept.
+        """
         raise NotImplementedError
 
-    def surviving(self, sender: int, receivers: np.ndarray) -> np.ndarray:
-        """Draw one frame of `sender` and return those of `receivers` that keep it."""
-        return receivers[self.kept(sender)[receivers]]
+    def surviving(self, sender: int, receivers: np.ndarray, start_s: float) -> np.ndarray:
+        """Draw one frame of `sender` starting at `start_s`; return the `receivers` that keep it."""
+        return receivers[self.kept(sender, start_s)[receivers]]
 
     def drop(self, kept: np.ndarray, ok: np.ndarray, status: np.ndarray) -> None:
         """Apply a frame's `kept` mask: mark receivers in `ok` it loses as `LOSS`, in place."""
@@ -136,11 +142,11 @@ class NoLoss(LossModel):
         self._all = np.ones(self._n, dtype=bool)
         self._all.flags.writeable = False
 
-    def kept(self, sender: int) -> np.ndarray:
+    def kept(self, sender: int, start_s: float) -> np.ndarray:
         """Return an all-True mask (no draw)."""
         return self._all
 
-    def surviving(self, sender: int, receivers: np.ndarray) -> np.ndarray:
+    def surviving(self, sender: int, receivers: np.ndarray, start_s: float) -> np.ndarray:
         """Return `receivers` unchanged (no draw)."""
         return receivers
 
@@ -151,7 +157,7 @@ class NoLoss(LossModel):
 class Bernoulli(LossModel):
     """Independent loss with probability ``p`` per link and frame."""
 
-    def kept(self, sender: int) -> np.ndarray:
+    def kept(self, sender: int, start_s: float) -> np.ndarray:
         """Draw ``n_nodes`` uniforms; receiver ``b`` keeps the frame iff ``u[b] >= p``."""
         return self._rngs[sender].random(self._n) >= self.config.p
 
@@ -174,7 +180,7 @@ class GilbertElliott(LossModel):
         n = self._n
         self.link_bad = state_rng.random((n, n)) < config.stationary_bad()
 
-    def kept(self, sender: int) -> np.ndarray:
+    def kept(self, sender: int, start_s: float) -> np.ndarray:
         """Decide loss with each link's current state, then step the in-range links.
 
         Only links this frame actually crosses (the in-range ones) advance, so a

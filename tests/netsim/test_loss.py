@@ -202,10 +202,10 @@ def test_no_loss_draws_nothing_and_keeps_every_receiver():
     states = [r.bit_generator.state for r in rngs]
     neighbours = [np.array([1, 2]), np.array([0]), np.array([0])]
     model = LOSSES["none"](LossConfig(), rngs, np.random.default_rng(9), neighbours)
-    assert model.surviving(0, neighbours[0]) is neighbours[0]
-    assert model.kept(1).all()
+    assert model.surviving(0, neighbours[0], 0.0) is neighbours[0]
+    assert model.kept(1, 0.5).all()
     ok, status = np.array([True, False, True]), np.zeros(3, dtype=np.int8)
-    model.drop(model.kept(0), ok, status)
+    model.drop(model.kept(0, 1.0), ok, status)
     assert ok.tolist() == [True, False, True] and status.tolist() == [0, 0, 0]
     assert [r.bit_generator.state for r in rngs] == states
 
@@ -230,8 +230,9 @@ def test_surviving_is_kept_restricted_to_the_receivers(loss):
     by_mask, by_list = model(), model()
     for frame in range(50):
         a = frame % n
-        kept = by_mask.kept(a)
-        assert by_list.surviving(a, neighbours[a]).tolist() == neighbours[a][kept[neighbours[a]]].tolist()
+        kept = by_mask.kept(a, 0.1 * frame)
+        survivors = by_list.surviving(a, neighbours[a], 0.1 * frame)
+        assert survivors.tolist() == neighbours[a][kept[neighbours[a]]].tolist()
 
 
 @pytest.mark.parametrize(("mean_loss", "mean_burst"), [(0.2, 4.0), (0.1, 2.0)])
