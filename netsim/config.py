@@ -23,7 +23,7 @@ from netsim._checks import (
     check_range,
     show,
 )
-from netsim.loss import LOSS_MODELS, gilbert_elliott_from_means
+from netsim.loss import LOSS_MODELS, loss_from_means
 from netsim.mac import MAC_KINDS
 from netsim.phy import FADING_MODELS, PATH_LOSS_MODELS, SPEED_OF_LIGHT_MPS
 from netsim.presets import PRESETS
@@ -51,22 +51,32 @@ class LossConfig:
 
     Attributes:
         model: ``"none"`` (lossless), ``"bernoulli"`` (independent loss with
-            probability `p`) or ``"gilbert_elliott"`` (two-state Markov chain per
-            directed link).
+            probability `p`), ``"gilbert_elliott"`` (two-state Markov chain per
+            directed link, stepping once per packet on the link) or
+            ``"gilbert_elliott_time"`` (two-state continuous-time chain per directed
+            link, exponential good and bad periods in seconds).
         p: Bernoulli loss probability, in [0, 1).
         p_good_to_bad: Gilbert-Elliott probability, per packet on a link, of moving
             from the good to the bad state, in [0, 1].
         p_bad_to_good: Gilbert-Elliott probability, per packet on a link, of moving
             from the bad to the good state, in (0, 1]; zero would make the bad state
             absorbing and the stationary distribution undefined.
-        loss_good: Loss probability in the good state, in [0, 1].
-        loss_bad: Loss probability in the bad state, in [0, 1].
+        mean_good_s: Gilbert-Elliott in time: mean duration of a good period, s, in
+            (0, inf]; ``inf`` (the default) never leaves the good state.
+        mean_bad_s: Gilbert-Elliott in time: mean duration of a bad period, s, in
+            (0, inf); ``inf`` would make the bad state absorbing.
+        loss_good: Loss probability in the good state (both Gilbert-Elliott
+            models), in [0, 1].
+        loss_bad: Loss probability in the bad state (both Gilbert-Elliott models),
+            in [0, 1].
     """
 
     model: str = "none"
     p: float = 0.0
     p_good_to_bad: float = 0.0
     p_bad_to_good: float = 1.0
+    mean_good_s: float = math.inf
+    mean_bad_s: float = 1.0
     loss_good: float = 0.0
     loss_bad: float = 1.0
 
@@ -81,6 +91,8 @@ class LossConfig:
         check_range("p", self.p, 0.0, 1.0, high_open=True)
         check_range("p_good_to_bad", self.p_good_to_bad, 0.0, 1.0)
         check_range("p_bad_to_good", self.p_bad_to_good, 0.0, 1.0, low_open=True)
+        check_range("mean_good_s", self.mean_good_s, 0.0, math.inf, low_open=True)
+        check_range("mean_bad_s", self.mean_bad_s, 0.0, math.inf, low_open=True, high_open=True)
         check_range("loss_good", self.loss_good, 0.0, 1.0)
         check_range("loss_bad", self.loss_bad, 0.0, 1.0)
 
@@ -88,17 +100,25 @@ class LossConfig:
         """Return the Gilbert-Elliott stationary probability of the bad state.
 
         Returns:
-            ``p_good_to_bad / (p_good_to_bad + p_bad_to_good)``.
+            For ``"gilbert_elliott_time"``, ``lam / (lam + mu)`` with the rates
+            ``lam = 1 / mean_good_s`` and ``mu = 1 / mean_bad_s`` (that is,
+            ``mean_bad_s / (mean_good_s + mean_bad_s)``, and 0 for an infinite
+            `mean_good_s`); otherwise ``p_good_to_bad / (p_good_to_bad +
+            p_bad_to_good)``.
         """
+        if self.model == "gilbert_elliott_time":
+            to_bad, to_good = 1.0 / self.mean_good_s, 1.0 / self.mean_bad_s
+            return to_bad / (to_bad + to_good)
         return self.p_good_to_bad / (self.p_good_to_bad + self.p_bad_to_good)
 
     def mean_loss(self) -> float:
         """Return the long-run fraction of link-packets lost.
 
         Returns:
-            0 for ``"none"``; `p` for ``"bernoulli"``; for ``"gilbert_elliott"``
-            ``pi_b * loss_bad + (1 - pi_b) * loss_good`` with
-            ``pi_b = p_good_to_bad / (p_good_to_bad + p_bad_to_good)``.
+            0 for ``"none"``; `p` for ``"bernoulli"``; for both Gilbert-Elliott
+            models ``pi_b * loss_bad + (1 - pi_b) * loss_good`` with ``pi_b`` the
+            stationary probability of the bad state (`stationary_bad`). In time, it
+            is also the long-run fraction of time a link would lose a frame.
         """
         if self.model == "none":
             return 0.0
@@ -446,8 +466,9 @@ def channel_config_from_mapping(mapping: dict[str, object]) -> ChannelConfig:
     ``"channel"``. If ``preset`` is given (see `PRESETS`) it fills defaults and every
     explicit key overrides it; inside ``loss``, ``mac`` and ``phy`` keys override one
     by one. ``null`` values are passed as ``None``. For Gilbert-Elliott, ``loss`` may
-    give ``mean_loss`` and ``mean_burst`` instead of the chain's four keys
-    (`netsim.loss.gilbert_elliott_from_means`).
+    give ``mean_loss`` and ``mean_burst`` instead of the chain's four keys, and for
+    Gilbert-Elliott in time ``mean_loss`` and ``mean_burst_s`` instead of its four
+    (`netsim.loss.loss_from_means`).
 
     Args:
         mapping: Keys as the `ChannelConfig` fields plus ``preset``; ``loss``, ``mac``
@@ -484,7 +505,7 @@ def channel_config_from_mapping(mapping: dict[str, object]) -> ChannelConfig:
             raise ChannelConfigError(f"channel.{name}={show(section)} must be a mapping")
         if name == "loss":
             try:
-                section = gilbert_elliott_from_means(section)
+                section = loss_from_means(section)
             except ValueError as error:
                 raise ChannelConfigError(str(error)) from None
         sections[name] = _build(cls, section, f"channel.{name}.", {})

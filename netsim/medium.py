@@ -19,12 +19,13 @@ Levels (chosen once, when the medium is built, from `ChannelConfig`):
 Randomness and common random numbers: at construction the medium spawns
 ``n_nodes + 1`` child generators from the `rng` it is given (one call to
 ``rng.spawn``): child ``a < n_nodes`` belongs to sender ``a``; the last child draws
-the initial Gilbert-Elliott link states. For every frame, sender ``a`` draws a
-fixed-length vector of ``n_nodes`` uniforms indexed by receiver id for the loss
-decision and, for Gilbert-Elliott only, a second such vector for the state
-transition, whether or not those receivers are in range (`netsim.loss`). So the m-th
-frame of sender ``a`` sees the same draws whatever any other node did, and two
-protocols that send different numbers of frames face identical channel luck on the
+the initial Gilbert-Elliott link states (either model). For every frame, sender ``a``
+draws a fixed-length vector of ``n_nodes`` uniforms indexed by receiver id for the loss
+decision and, for both Gilbert-Elliott models, a second such vector for the state
+transition, whether or not those receivers are in range (`netsim.loss`); the loss
+model is told the frame's start time, which only the time-based Gilbert-Elliott reads.
+So the m-th frame of sender ``a`` sees the same draws whatever any other node did, and
+two protocols that send different numbers of frames face identical channel luck on the
 frames they share.
 
 Contention levels then make one more ``rng.spawn(2 * n_nodes + 1)`` call, after the

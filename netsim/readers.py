@@ -15,14 +15,10 @@ from netsim.presets import PRESETS
 
 __all__ = ["explicit_keys", "unread_keys"]
 
-_GILBERT_ELLIOTT = (
-    "p_good_to_bad",
-    "p_bad_to_good",
-    "loss_good",
-    "loss_bad",
-    "mean_loss",
-    "mean_burst",
-)
+_GILBERT_ELLIOTT = ("p_good_to_bad", "p_bad_to_good", "mean_burst")
+_GILBERT_ELLIOTT_TIME = ("mean_good_s", "mean_bad_s", "mean_burst_s")
+_EITHER_GILBERT_ELLIOTT = ("loss_good", "loss_bad", "mean_loss")
+_GILBERT_ELLIOTT_MODELS = ("gilbert_elliott", "gilbert_elliott_time")
 _DCF = ("slot_s", "difs_s", "cw_min")
 _CSMA_802154 = ("backoff_unit_s", "min_be", "max_be", "max_backoffs", "cca_s", "turnaround_s")
 _SENSING_MACS = ("csma", "csma_802154")
@@ -60,6 +56,20 @@ _READERS: dict[str, tuple[Callable[[_Selected], bool], str]] = {
     **{
         f"loss.{key}": (lambda s: s.loss == "gilbert_elliott", "loss.model gilbert_elliott")
         for key in _GILBERT_ELLIOTT
+    },
+    **{
+        f"loss.{key}": (
+            lambda s: s.loss == "gilbert_elliott_time",
+            "loss.model gilbert_elliott_time",
+        )
+        for key in _GILBERT_ELLIOTT_TIME
+    },
+    **{
+        f"loss.{key}": (
+            lambda s: s.loss in _GILBERT_ELLIOTT_MODELS,
+            "loss.model gilbert_elliott or gilbert_elliott_time",
+        )
+        for key in _EITHER_GILBERT_ELLIOTT
     },
     "mac.jitter_s": (lambda s: s.mac == "jitter", "mac.kind jitter"),
     **{f"mac.{key}": (lambda s: s.mac == "csma", "mac.kind csma") for key in _DCF},
