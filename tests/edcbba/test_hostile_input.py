@@ -211,6 +211,23 @@ FOUND = {
         BASE.replace("model: bernoulli, p: 0.1", "model: gilbert_elliott, p: 0.3"),
         ["channel.loss.p", "loss.model bernoulli"],
     ),
+    "per-frame chain key with gilbert_elliott_time": (
+        BASE.replace(
+            "model: bernoulli, p: 0.1",
+            "model: gilbert_elliott_time, mean_good_s: 8, mean_bad_s: 2, p_bad_to_good: 0.3",
+        ),
+        ["channel.loss.p_bad_to_good", "only loss.model gilbert_elliott reads it"],
+    ),
+    "period key with gilbert_elliott": (
+        BASE.replace("model: bernoulli, p: 0.1", "model: gilbert_elliott, mean_bad_s: 2"),
+        ["channel.loss.mean_bad_s", "loss.model gilbert_elliott_time"],
+    ),
+    "burst in packets with gilbert_elliott_time": (
+        BASE.replace(
+            "model: bernoulli, p: 0.1", "model: gilbert_elliott_time, mean_loss: 0.2, mean_burst: 4"
+        ),
+        ["channel.loss.mean_burst=4", "mean_burst_s (seconds)"],
+    ),
     "jitter_s with csma": (
         BASE.replace("loss: {model: bernoulli, p: 0.1}", "mac: {kind: csma, jitter_s: 0.1}"),
         ["channel.mac.jitter_s", "mac.kind jitter"],
@@ -397,6 +414,11 @@ def test_a_folder_or_a_missing_file(tmp_path):
     [
         BASE.replace("channel: {range_m: 10, loss: {model: bernoulli, p: 0.1}}\n", SWEEP_MAC),
         BASE + "sweep: {channel.loss.model: [none, bernoulli]}\n",
+        BASE.replace(
+            "model: bernoulli, p: 0.1",
+            "model: gilbert_elliott, p_good_to_bad: 0.1, mean_good_s: 8, mean_bad_s: 2",
+        )
+        + "sweep: {channel.loss.model: [gilbert_elliott, gilbert_elliott_time]}\n",
         BASE.replace("placement: chained", "placement: uniform")
         + "sweep: {world.agents.placement: [uniform, chained]}\n",
         BASE.replace("bundle_size: 2", "bundle_size: 2, termination: oracle, quiet_rounds: 3")
@@ -411,6 +433,7 @@ def test_a_folder_or_a_missing_file(tmp_path):
     ids=[
         "mac swept",
         "loss model swept",
+        "both gilbert-elliott models swept",
         "placement swept",
         "termination swept",
         "preset",

@@ -101,3 +101,20 @@ def test_gilbert_elliott_by_mean_loss_and_burst_records_its_mean():
     assert [row["channel.loss.mean_loss"] for row in rows] == [0.1, 0.3]
     assert {row["loss_p"] for row in rows} == {0.0}  # Bernoulli's p: not this model's
     assert rows[0]["loss_model"] == "gilbert_elliott"
+
+
+def test_gilbert_elliott_time_by_mean_loss_and_burst_records_its_mean():
+    from edcbba.measure import spec_columns
+
+    sc = parse_scenario(
+        "name: ge-time\nworld: {agents: {count: 3}, tasks: {count: 4}}\n"
+        "channel: {loss: {model: gilbert_elliott_time, mean_loss: 0.2, mean_burst_s: 4}}\n"
+        "sweep: {channel.loss.mean_loss: [0.1, 0.3]}\n"
+    )
+    rows = [spec_columns(spec) for spec in expand(sc)]
+    assert [row["loss_mean"] for row in rows] == pytest.approx([0.1, 0.3])
+    assert [row["channel.loss.mean_loss"] for row in rows] == [0.1, 0.3]
+    assert {row["loss_model"] for row in rows} == {"gilbert_elliott_time"}
+    assert [spec.scenario.channel_config.loss.mean_good_s for spec in expand(sc)] == (
+        pytest.approx([36.0, 4.0 * 0.7 / 0.3])
+    )

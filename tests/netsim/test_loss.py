@@ -146,8 +146,9 @@ def loss_outcomes_of_node0(make_medium, loss, seed, extra_frames_from_node1):
     [
         LossConfig(model="bernoulli", p=0.3),
         LossConfig(model="gilbert_elliott", p_good_to_bad=0.1, p_bad_to_good=0.3),
+        LossConfig(model="gilbert_elliott_time", mean_good_s=0.02, mean_bad_s=0.01),
     ],
-    ids=["bernoulli", "gilbert_elliott"],
+    ids=["bernoulli", "gilbert_elliott", "gilbert_elliott_time"],
 )
 def test_common_random_numbers_extra_frames_elsewhere_do_not_change_outcomes(make_medium, loss):
     quiet = loss_outcomes_of_node0(make_medium, loss, seed=11, extra_frames_from_node1=0)
@@ -215,6 +216,7 @@ def test_no_loss_draws_nothing_and_keeps_every_receiver():
     [
         LossConfig(model="bernoulli", p=0.3),
         LossConfig(model="gilbert_elliott", p_good_to_bad=0.3, p_bad_to_good=0.4, loss_good=0.1),
+        LossConfig(model="gilbert_elliott_time", mean_good_s=0.3, mean_bad_s=0.2, loss_good=0.1),
     ],
 )
 def test_surviving_is_kept_restricted_to_the_receivers(loss):
