@@ -179,15 +179,19 @@ def test_time_loss_unused_link_changes_state_unlike_the_per_frame_chain(make_med
     assert abs(measured - expected) <= SIGMAS * math.sqrt(expected * (1 - expected) / n)
 
 
-def test_time_draws_follow_the_documented_streams(make_medium):
+@pytest.mark.parametrize("level", [{}, {"reception": "unit_disk"}], ids=["default", "unit_disk"])
+def test_time_draws_follow_the_documented_streams(make_medium, level):
     # Sender a draws two vectors of n uniforms per frame from child a of
     # rng.spawn(n + 1), loss first, state second; the initial states are one (n, n)
-    # draw from the last child. Replayed here link by link from the closed form.
+    # draw from the last child; the time is the frame's start. Replayed here link by
+    # link from the closed form, at the default level and at a contention level
+    # (senders 10 ms apart: no frame overlaps another).
     loss = time_loss(mean_good_s=0.5, mean_bad_s=0.3, loss_good=0.1, loss_bad=0.7)
     n, frames, spacing_s = 4, 60, 0.2
-    env, medium = make_medium(np.zeros((n, 2)), range_m=10.0, loss=loss, seed=7)
+    env, medium = make_medium(np.zeros((n, 2)), range_m=10.0, loss=loss, seed=7, **level)
 
     def talker(node):
+        yield env.timeout(0.01 * node)
         for k in range(frames):
             medium.radio(node).send((node, k), 8)
             yield env.timeout(spacing_s)
@@ -202,7 +206,7 @@ def test_time_draws_follow_the_documented_streams(make_medium):
     received = {(d.payload, b) for b in range(n) for d in medium.radio(b).take_arrived()}
     for a in range(n):
         draws = children[a].random((frames, 2, n))
-        t = 0.0
+        t = 0.0 + 0.01 * a
         for k in range(frames):
             for b in range(n):
                 left = decay(loss, t - times[a, b])
@@ -213,6 +217,7 @@ def test_time_draws_follow_the_documented_streams(make_medium):
                     assert (((a, k), b) in received) == (not lost), (a, k, b)
             t += spacing_s  # as SimPy adds up the timeouts
     assert 0 < len(received) < n * (n - 1) * frames
+    assert medium.counts()["drops_loss"] == n * (n - 1) * frames - len(received)
 
 
 def test_time_mean_loss_and_burst_give_the_periods():
