@@ -60,7 +60,7 @@ RUN_PARAMETERS = _columns(
     ("bundle_size", "Int64", "K"),
     ("range_m", "Float64", "communication range of the channel, m"),
     ("bitrate_bps", "Float64", "PHY bit rate, bit/s"),
-    ("loss_model", "string", "none, bernoulli or gilbert_elliott"),
+    ("loss_model", "string", "none, bernoulli, gilbert_elliott or gilbert_elliott_time"),
     ("loss_p", "Float64", "the Bernoulli loss parameter p as configured"),
     ("loss_mean", "Float64", "long-run fraction of link-packets the loss model drops"),
     ("reception", "string", "ideal, unit_disk or sinr"),
