@@ -146,6 +146,7 @@ class _Heard:
     digests: list[list[DigestMessage]]
     causes: list[list[Delivery]] | None
     dirty: np.ndarray
+    full: list[list[Delivery]]
 
 
 def _consensus_phase(ctx: RunContext, features: SyncFeatures, round_index: int) -> _Heard:
@@ -155,7 +156,10 @@ def _consensus_phase(ctx: RunContext, features: SyncFeatures, round_index: int) 
     causes = features.pruning.causes(n_agents)
     if round_index == 0:
         empty = [[] for _ in range(n_agents)]
-        return _Heard(np.zeros(n_agents, dtype=bool), empty, causes, np.ones(n_agents, bool))
+        no_full = [[] for _ in range(n_agents)]
+        return _Heard(
+            np.zeros(n_agents, dtype=bool), empty, causes, np.ones(n_agents, bool), no_full
+        )
     bids_before, winners_before = team.winning_bids.copy(), team.winners.copy()
     arrived = [radio.take_arrived() for radio in ctx.radios]
     full = [[d for d in a if isinstance(d.payload, StateMessage)] for a in arrived]
@@ -166,20 +170,38 @@ def _consensus_phase(ctx: RunContext, features: SyncFeatures, round_index: int) 
     dirty = np.any(team.winning_bids != bids_before, axis=1) | np.any(
         team.winners != winners_before, axis=1
     )
-    return _Heard(stale, digests, causes, dirty)
+    return _Heard(stale, digests, causes, dirty, full)
 
 
-def _digest_checks(team: TeamState, digests: list[list[DigestMessage]]):
-    """Per agent: a digest it heard differs from its own state's; all it heard matched."""
+def _digest_checks(team: TeamState, heard: _Heard, overhears: bool):
+    """What each agent's digests and overheard full messages show of its state.
+
+    Per agent: a digest it heard differs from its own state's; all it heard matched;
+    and, if ``overhears``, whose messages (digests or full) carried its own state.
+    """
     n_agents = len(team.agents)
     mismatch = np.zeros(n_agents, dtype=bool)
     matched = np.zeros(n_agents, dtype=bool)
-    for i, beacons in enumerate(digests):
+    consistent: list[frozenset[int]] = [frozenset()] * n_agents
+    bids, winners = team.winning_bids, team.winners
+    for i, beacons in enumerate(heard.digests):
         if beacons:
-            own = state_digest(team.winning_bids[i], team.winners[i])
+            own = state_digest(bids[i], winners[i])
             mismatch[i] = any(m.digest != own for m in beacons)
             matched[i] = not mismatch[i]
-    return mismatch, matched
+            if overhears:
+                consistent[i] = frozenset(m.sender for m in beacons if m.digest == own)
+    if overhears:
+        for i, deliveries in enumerate(heard.full):
+            same = {
+                d.sender
+                for d in deliveries
+                if np.array_equal(d.payload.snapshot[1][d.sender], winners[i])
+                and np.array_equal(d.payload.snapshot[0][d.sender], bids[i])
+            }
+            if same:
+                consistent[i] = consistent[i] | same
+    return mismatch, matched, consistent
 
 
 @dataclass(frozen=True)
@@ -192,6 +214,7 @@ class _Observed:
     mismatch: np.ndarray
     covered: np.ndarray
     matched: np.ndarray
+    consistent: list[frozenset[int]]
 
     def of(self, i: int) -> Observation:
         """Agent ``i``'s observation."""
@@ -202,6 +225,7 @@ class _Observed:
             bool(self.mismatch[i]),
             bool(self.covered[i]),
             digest_match=bool(self.matched[i]),
+            consistent_from=self.consistent[i],
         )
 
 
@@ -254,12 +278,14 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
         if changed.any():
             # New arrays, never mutated: sent payloads may keep views of their rows.
             last_bids, last_winners = team.winning_bids.copy(), team.winners.copy()
-        mismatch, matched = _digest_checks(team, heard.digests)
+        mismatch, matched, consistent = _digest_checks(team, heard, features.overhears)
         if ctx.on_round is not None:
             ctx.on_round(round_index, team)
         if monitor.close_round(int(np.count_nonzero(changed))):
             return
-        seen = _Observed(round_index, changed, heard.stale, mismatch, covered, matched)
+        seen = _Observed(
+            round_index, changed, heard.stale, mismatch, covered, matched, consistent
+        )
         sent = _send_phase(ctx, features, states, seen, (last_bids, last_winners))
         monitor.count_sent(*sent)
         yield ctx.env.timeout(ctx.round_s)

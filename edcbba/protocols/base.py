@@ -54,6 +54,9 @@ class Observation:
         rebroadcast: the consensus rules ask for a rebroadcast. Always true in sync mode
             (CBBA sends every round); in async mode, ACBBA's table decides.
         digest_match: it heard digests and every one equalled its own state's.
+        consistent_from: the senders of the messages it heard this time whose state
+            equals its own (digests, and full messages: acknowledgement by overhearing),
+            if the protocol's features overhear; else empty.
     """
 
     round_index: int
@@ -63,6 +66,7 @@ class Observation:
     covered_relay: bool = False
     rebroadcast: bool = True
     digest_match: bool = False
+    consistent_from: frozenset[int] = frozenset()
 
 
 @dataclass(frozen=True)

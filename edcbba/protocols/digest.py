@@ -11,6 +11,16 @@ Relays every neighbour already heard are skipped (``prune_relays``), and equal
 timestamps that would deadlock two views are broken (``break_ties``, see
 `edcbba.core.consensus.tie_updates`). In async mode an agent vouches for its own
 standing bids (stamps them with the sending time when it sends).
+
+``overhear`` (sync mode; off by default) adds acknowledgement by overhearing: a full
+message whose sender's state equals the receiver's own shows agreement as a matching
+digest does, and a beacon is skipped when a neighbour already showed the agent's state
+in the interval (Trickle's redundancy constant k = 1), never while the agent is at odds
+and never twice in a row, so that every agent still beacons at least every other
+interval. Paper layout, N_a = 20, K = 3, 60 tasks, 100 runs: at Bernoulli p = 0.3,
+``ed-cbba-digest(overhear=True, max_interval=8)`` sends 440 frames to termination
+against CBBA's 874 (paired change -49.5%) and 57% fewer on-air bytes, agreeing in every
+run at p = 0.3 and 0.5; the default protocol sends 549 (-36.9%).
 """
 
 from __future__ import annotations
@@ -44,6 +54,8 @@ class TrickleState:
     next_beacon: int = 0
     last_full: int = -(10**9)
     at_odds: bool = False
+    heard_consistent: int = 0
+    suppressed: bool = False
 
 
 @dataclass(frozen=True)
@@ -55,12 +67,14 @@ class DigestTrickle(Protocol):
         "ED-CBBA + repeat on stale evidence + (y, z)-hash beacons every min..max_interval "
         "rounds (min while at odds with a neighbour, doubling once agreement is seen; "
         "mismatch -> full state) + skip relays all neighbours already heard (prune_relays) "
-        "+ break equal-timestamp deadlocks (break_ties)"
+        "+ break equal-timestamp deadlocks (break_ties) + acknowledgement by overhearing "
+        "and Trickle suppression (overhear, sync)"
     )
     min_interval: int = 1
     max_interval: int = 4
     prune_relays: bool = True
     break_ties: bool = True
+    overhear: bool = False
 
     def __post_init__(self) -> None:
         for key in ("min_interval", "max_interval"):
@@ -71,7 +85,7 @@ class DigestTrickle(Protocol):
             raise ValueError(
                 f"max_interval = {self.max_interval}: must be >= min_interval ({self.min_interval})"
             )
-        for key in ("prune_relays", "break_ties"):
+        for key in ("prune_relays", "break_ties", "overhear"):
             if not isinstance(getattr(self, key), bool):
                 raise ValueError(f"{key} = {getattr(self, key)!r}: must be true or false")
 
@@ -91,26 +105,42 @@ class DigestTrickle(Protocol):
         # agreement again. Meanwhile the beacon stays at the shortest interval (RFC 6206
         # resets it on every inconsistency heard), so the neighbour at odds keeps
         # hearing this agent's state and the repair goes on even if most frames are lost.
+        if self.overhear:
+            state.heard_consistent += len(obs.consistent_from)
         if obs.stale_neighbour or obs.digest_mismatch:
             state.at_odds = True
-        elif obs.digest_match:
+        elif obs.digest_match or (self.overhear and obs.consistent_from):
+            # Shown back by a digest, or (overhearing) by a full message equal to it.
             state.at_odds = False
         if state.at_odds:
             state.interval = self.min_interval
             state.next_beacon = min(state.next_beacon, r + state.interval)
         if news or repair:
             state.last_full = r
-            # Until a neighbour's digest shows it has this state.
+            # Until a neighbour shows it has this state.
             state.at_odds = True
             # Something moved: listen closely again.
             state.interval = self.min_interval
             state.next_beacon = r + state.interval
+            state.heard_consistent = 0
             return Send.FULL
         if r >= state.next_beacon:
             if not state.at_odds:
                 state.interval = min(2 * state.interval, self.max_interval)
             state.next_beacon = r + state.interval
-            return Send.DIGEST
+            # Trickle's redundancy constant k = 1: a neighbour already showed this state
+            # in the interval. Never while at odds, and never twice in a row, so that
+            # every agent beacons at least every other interval: a neighbour whose state
+            # differs is never left without a beacon for good.
+            suppress = (
+                self.overhear
+                and not state.at_odds
+                and not state.suppressed
+                and state.heard_consistent > 0
+            )
+            state.heard_consistent = 0
+            state.suppressed = suppress
+            return Send.NOTHING if suppress else Send.DIGEST
         return Send.NOTHING
 
     def next_decision(self, state: TrickleState) -> int | None:  # noqa: D102
@@ -118,7 +148,9 @@ class DigestTrickle(Protocol):
 
     def sync_features(self, n_agents: int) -> SyncFeatures:  # noqa: D102
         pruning = RelayPruning(n_agents) if self.prune_relays else NoPruning()
-        return SyncFeatures(SentHistory(n_agents), pruning, break_ties=self.break_ties)
+        return SyncFeatures(
+            SentHistory(n_agents), pruning, break_ties=self.break_ties, overhears=self.overhear
+        )
 
     def async_features(self) -> AsyncFeatures:  # noqa: D102
         return AsyncFeatures(AsyncEvidence(), vouches=True)

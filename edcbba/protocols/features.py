@@ -217,6 +217,10 @@ class SyncFeatures:
     evidence: NoEvidence
     pruning: NoPruning
     break_ties: bool = False
+    #: Compare each full message heard with the receiver's own state (after consensus):
+    #: a full message equal to it counts as a consistent message heard
+    #: (`Observation.consistent_heard`), an acknowledgement by overhearing.
+    overhears: bool = False
 
     @classmethod
     def none(cls, n_agents: int) -> SyncFeatures:

@@ -27,8 +27,10 @@ class Agent:
         return self.protocol.decide(observation, self.state)
 
 
-def obs(r, changed=False, stale=False, mismatch=False, covered=False, match=False):
-    return Observation(r, changed, stale, mismatch, covered, digest_match=match)
+def obs(r, changed=False, stale=False, mismatch=False, covered=False, match=False, shown=()):
+    return Observation(
+        r, changed, stale, mismatch, covered, digest_match=match, consistent_from=frozenset(shown)
+    )
 
 
 def test_cbba_always_and_ed_cbba_on_change_only():
@@ -102,6 +104,35 @@ def test_pruned_relay_is_not_sent_but_shortens_the_beacon_interval():
     assert p.decide(obs(13)) == Send.DIGEST
     unpruned = Agent("ed-cbba-digest(prune_relays=False)")
     assert unpruned.decide(obs(0, changed=True, covered=True)) == Send.FULL
+
+
+def test_overhearing_a_full_message_equal_to_its_state_acknowledges_news():
+    plain, hears = Agent("ed-cbba-digest"), Agent("ed-cbba-digest(overhear=True)")
+    for p in (plain, hears):
+        assert p.decide(obs(0, changed=True)) == Send.FULL
+    # Round 1: a neighbour's relay (a full message) equals this agent's state.
+    assert plain.decide(obs(1, shown={3})) == Send.DIGEST  # it ignores what it overheard
+    assert hears.decide(obs(1, shown={3})) == Send.NOTHING  # shown back: at odds no more
+    assert not hears.state.at_odds and plain.state.at_odds
+
+
+def test_overhearing_skips_a_beacon_a_neighbour_made_redundant_but_never_two_in_a_row():
+    p = Agent("ed-cbba-digest(overhear=True, max_interval=4)")
+    p.decide(obs(0, changed=True))
+    sent = {r: p.decide(obs(r, shown={1} if r == 1 else {2})) for r in range(1, 30)}
+    beacons = [r for r, a in sent.items() if a == Send.DIGEST]
+    # Every interval some neighbour showed the state: every other beacon is skipped.
+    # Beacon times 1, 3, 7, 11, 15, ... (intervals 1, 2, 4, 4, ...): skipped at 1, 7,
+    # 15, 23, sent in between.
+    assert beacons == [3, 11, 19, 27]
+    # Never while at odds: a mismatch holds the beacon at every round again.
+    assert p.decide(obs(30, mismatch=True)) == Send.FULL
+    assert [p.decide(obs(r)) for r in (31, 32, 33)] == [Send.DIGEST] * 3
+
+
+def test_overhearing_needs_the_driver_to_compare_full_messages():
+    assert make_protocol("ed-cbba-digest(overhear=True)").sync_features(4).overhears
+    assert not make_protocol("ed-cbba-digest").sync_features(4).overhears
 
 
 @pytest.mark.parametrize(
