@@ -12,15 +12,15 @@ timestamps that would deadlock two views are broken (``break_ties``, see
 `edcbba.core.consensus.tie_updates`). In async mode an agent vouches for its own
 standing bids (stamps them with the sending time when it sends).
 
-``overhear`` (sync mode; off by default) adds acknowledgement by overhearing: a full
+``overhear`` (sync mode; on by default) adds acknowledgement by overhearing: a full
 message whose sender's state equals the receiver's own shows agreement as a matching
 digest does, and a beacon is skipped when a neighbour already showed the agent's state
 in the interval (Trickle's redundancy constant k = 1), never while the agent is at odds
 and never twice in a row, so that every agent still beacons at least every other
-interval. Paper layout, N_a = 20, K = 3, 60 tasks, 100 runs: at Bernoulli p = 0.3,
-``ed-cbba-digest(overhear=True, max_interval=8)`` sends 440 frames to termination
-against CBBA's 874 (paired change -49.5%) and 57% fewer on-air bytes, agreeing in every
-run at p = 0.3 and 0.5; the default protocol sends 549 (-36.9%).
+interval. Paper layout, N_a = 20, K = 3, 60 tasks, 100 runs, Bernoulli p = 0.3: 440
+frames to termination against CBBA's 874 (paired change -49.5%), 57% fewer on-air
+bytes, agreeing in every run at p = 0.3 and 0.5; ``overhear=False, max_interval=4``
+(the protocol before) sends 549 (-36.9%).
 """
 
 from __future__ import annotations
@@ -71,10 +71,10 @@ class DigestTrickle(Protocol):
         "and Trickle suppression (overhear, sync)"
     )
     min_interval: int = 1
-    max_interval: int = 4
+    max_interval: int = 8
     prune_relays: bool = True
     break_ties: bool = True
-    overhear: bool = False
+    overhear: bool = True
 
     def __post_init__(self) -> None:
         for key in ("min_interval", "max_interval"):

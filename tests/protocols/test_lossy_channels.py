@@ -30,8 +30,8 @@ channel: {{range_m: 10, loss: {loss}}}
 
 def test_overhearing_cuts_digests_and_still_agrees_under_loss():
     """Acknowledgement by overhearing: fewer digests, the same full messages' role."""
-    plain = [run_one(_spec("ed-cbba-digest", r, 0.4)).run for r in range(8)]
-    hears = [run_one(_spec("ed-cbba-digest(overhear=True)", r, 0.4)).run for r in range(8)]
+    plain = [run_one(_spec("ed-cbba-digest(overhear=False)", r, 0.4)).run for r in range(8)]
+    hears = [run_one(_spec("ed-cbba-digest", r, 0.4)).run for r in range(8)]
     assert all(r["converged"] and r["conflicts"] == 0 for r in hears)
     digests = sum(r["digests_total"] for r in plain)
     assert sum(r["digests_total"] for r in hears) < 0.7 * digests

@@ -59,7 +59,7 @@ def test_heartbeat_fills_silences_of_its_period():
 
 
 def test_digest_beacons_back_off_once_a_neighbour_shows_the_new_state():
-    p = Agent("ed-cbba-digest(min_interval=1, max_interval=4)")
+    p = Agent("ed-cbba-digest(min_interval=1, max_interval=4, overhear=False)")
     assert p.decide(obs(0, changed=True)) == Send.FULL
     # No neighbour has shown it has the new state: beacon every round.
     assert [p.decide(obs(r)) for r in (1, 2, 3)] == [Send.DIGEST] * 3
@@ -71,7 +71,7 @@ def test_digest_beacons_back_off_once_a_neighbour_shows_the_new_state():
 
 
 def test_an_inconsistency_holds_the_beacon_at_its_shortest_until_agreement():
-    p = Agent("ed-cbba-digest(min_interval=1, max_interval=4)")
+    p = Agent("ed-cbba-digest(min_interval=1, max_interval=4, overhear=False)")
     p.decide(obs(0, changed=True))
     for r in range(1, 20):
         p.decide(obs(r, match=(r == 1)))
@@ -87,7 +87,7 @@ def test_an_inconsistency_holds_the_beacon_at_its_shortest_until_agreement():
 
 
 def test_digest_mismatch_and_stale_evidence_trigger_full_state():
-    p = Agent("ed-cbba-digest")
+    p = Agent("ed-cbba-digest(overhear=False)")
     assert p.decide(obs(0, changed=True)) == Send.FULL
     # A mismatch right after sending the full state needs no second one.
     assert p.decide(obs(1, mismatch=True)) != Send.FULL
@@ -107,7 +107,7 @@ def test_pruned_relay_is_not_sent_but_shortens_the_beacon_interval():
 
 
 def test_overhearing_a_full_message_equal_to_its_state_acknowledges_news():
-    plain, hears = Agent("ed-cbba-digest"), Agent("ed-cbba-digest(overhear=True)")
+    plain, hears = Agent("ed-cbba-digest(overhear=False)"), Agent("ed-cbba-digest")
     for p in (plain, hears):
         assert p.decide(obs(0, changed=True)) == Send.FULL
     # Round 1: a neighbour's relay (a full message) equals this agent's state.
@@ -131,8 +131,8 @@ def test_overhearing_skips_a_beacon_a_neighbour_made_redundant_but_never_two_in_
 
 
 def test_overhearing_needs_the_driver_to_compare_full_messages():
-    assert make_protocol("ed-cbba-digest(overhear=True)").sync_features(4).overhears
-    assert not make_protocol("ed-cbba-digest").sync_features(4).overhears
+    assert make_protocol("ed-cbba-digest").sync_features(4).overhears
+    assert not make_protocol("ed-cbba-digest(overhear=False)").sync_features(4).overhears
 
 
 @pytest.mark.parametrize(
