@@ -38,6 +38,7 @@ KEY_LABELS = {
     "channel.loss.p": "loss probability p",
     "channel.loss.p_good_to_bad": "good-to-bad probability p_GB",
     "channel.loss.p_bad_to_good": "bad-to-good probability p_BG",
+    "channel.loss.mean_loss": "mean loss",
     "channel.range_m": "range (m)",
     "channel.mac.kind": "MAC",
     "world.agents.count": "agents N_a",
