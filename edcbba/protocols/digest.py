@@ -16,11 +16,14 @@ standing bids (stamps them with the sending time when it sends).
 message whose sender's state equals the receiver's own shows agreement as a matching
 digest does, and a beacon is skipped when a neighbour already showed the agent's state
 in the interval (Trickle's redundancy constant k = 1), never while the agent is at odds
-and never twice in a row, so that every agent still beacons at least every other
-interval. Paper layout, N_a = 20, K = 3, 60 tasks, 100 runs, Bernoulli p = 0.3: 440
-frames to termination against CBBA's 874 (paired change -49.5%), 57% fewer on-air
-bytes, agreeing in every run at p = 0.3 and 0.5; ``overhear=False, max_interval=4``
-(the protocol before) sends 549 (-36.9%).
+and at most ``max_skips`` times in a row, so that every agent still beacons at least
+every (max_skips + 1)-th interval. Paper layout, N_a = 20, K = 3, 60 tasks, 100 runs,
+Bernoulli p = 0.3: 440 frames to termination against CBBA's 869 (paired change -49.5%),
+57% fewer on-air bytes, agreeing in every run at p = 0.3 and 0.5;
+``overhear=False, max_interval=4`` (the protocol before) sends 549 (-36.9%).
+``max_skips=2`` sends 419 (-51.9%) and still agrees in every run at p = 0.3 and 0.5,
+but in 97 of 100 under time-based Gilbert-Elliott loss of mean 0.3 (``max_skips=1``:
+100 of 100): 1 is the default.
 """
 
 from __future__ import annotations
@@ -55,7 +58,7 @@ class TrickleState:
     last_full: int = -(10**9)
     at_odds: bool = False
     heard_consistent: int = 0
-    suppressed: bool = False
+    suppressed: int = 0
 
 
 @dataclass(frozen=True)
@@ -75,8 +78,13 @@ class DigestTrickle(Protocol):
     prune_relays: bool = True
     break_ties: bool = True
     overhear: bool = True
+    max_skips: int = 1
 
     def __post_init__(self) -> None:
+        if not is_round_count(self.max_skips):
+            raise ValueError(
+                f"max_skips = {self.max_skips!r:.80}: must be an integer in [1, {MAX_PERIOD}]"
+            )
         for key in ("min_interval", "max_interval"):
             value = getattr(self, key)
             if not is_round_count(value):
@@ -129,17 +137,17 @@ class DigestTrickle(Protocol):
                 state.interval = min(2 * state.interval, self.max_interval)
             state.next_beacon = r + state.interval
             # Trickle's redundancy constant k = 1: a neighbour already showed this state
-            # in the interval. Never while at odds, and never twice in a row, so that
-            # every agent beacons at least every other interval: a neighbour whose state
-            # differs is never left without a beacon for good.
+            # in the interval. Never while at odds, and at most max_skips times in a row,
+            # so that every agent beacons at least every (max_skips + 1)-th interval: a
+            # neighbour whose state differs is never left without a beacon for good.
             suppress = (
                 self.overhear
                 and not state.at_odds
-                and not state.suppressed
+                and state.suppressed < self.max_skips
                 and state.heard_consistent > 0
             )
             state.heard_consistent = 0
-            state.suppressed = suppress
+            state.suppressed = state.suppressed + 1 if suppress else 0
             return Send.NOTHING if suppress else Send.DIGEST
         return Send.NOTHING
 

@@ -130,6 +130,16 @@ def test_overhearing_skips_a_beacon_a_neighbour_made_redundant_but_never_two_in_
     assert [p.decide(obs(r)) for r in (31, 32, 33)] == [Send.DIGEST] * 3
 
 
+def test_max_skips_bounds_the_beacons_skipped_in_a_row():
+    p = Agent("ed-cbba-digest(max_interval=2, max_skips=2)")
+    p.decide(obs(0, changed=True))
+    sent = {r: p.decide(obs(r, shown={2})) for r in range(1, 20)}
+    # Beacon times 1, 3, 5, ...: two skipped, one sent, and so on.
+    assert [r for r, a in sent.items() if a == Send.DIGEST] == [5, 11, 17]
+    with pytest.raises(ValueError, match="max_skips = 0"):
+        make_protocol("ed-cbba-digest(max_skips=0)")
+
+
 def test_overhearing_needs_the_driver_to_compare_full_messages():
     assert make_protocol("ed-cbba-digest").sync_features(4).overhears
     assert not make_protocol("ed-cbba-digest(overhear=False)").sync_features(4).overhears
