@@ -146,8 +146,9 @@ def loss_outcomes_of_node0(make_medium, loss, seed, extra_frames_from_node1):
     [
         LossConfig(model="bernoulli", p=0.3),
         LossConfig(model="gilbert_elliott", p_good_to_bad=0.1, p_bad_to_good=0.3),
+        LossConfig(model="gilbert_elliott_time", mean_good_s=0.02, mean_bad_s=0.01),
     ],
-    ids=["bernoulli", "gilbert_elliott"],
+    ids=["bernoulli", "gilbert_elliott", "gilbert_elliott_time"],
 )
 def test_common_random_numbers_extra_frames_elsewhere_do_not_change_outcomes(make_medium, loss):
     quiet = loss_outcomes_of_node0(make_medium, loss, seed=11, extra_frames_from_node1=0)
@@ -202,10 +203,10 @@ def test_no_loss_draws_nothing_and_keeps_every_receiver():
     states = [r.bit_generator.state for r in rngs]
     neighbours = [np.array([1, 2]), np.array([0]), np.array([0])]
     model = LOSSES["none"](LossConfig(), rngs, np.random.default_rng(9), neighbours)
-    assert model.surviving(0, neighbours[0]) is neighbours[0]
-    assert model.kept(1).all()
+    assert model.surviving(0, neighbours[0], 0.0) is neighbours[0]
+    assert model.kept(1, 0.5).all()
     ok, status = np.array([True, False, True]), np.zeros(3, dtype=np.int8)
-    model.drop(model.kept(0), ok, status)
+    model.drop(model.kept(0, 1.0), ok, status)
     assert ok.tolist() == [True, False, True] and status.tolist() == [0, 0, 0]
     assert [r.bit_generator.state for r in rngs] == states
 
@@ -215,6 +216,7 @@ def test_no_loss_draws_nothing_and_keeps_every_receiver():
     [
         LossConfig(model="bernoulli", p=0.3),
         LossConfig(model="gilbert_elliott", p_good_to_bad=0.3, p_bad_to_good=0.4, loss_good=0.1),
+        LossConfig(model="gilbert_elliott_time", mean_good_s=0.3, mean_bad_s=0.2, loss_good=0.1),
     ],
 )
 def test_surviving_is_kept_restricted_to_the_receivers(loss):
@@ -230,8 +232,9 @@ def test_surviving_is_kept_restricted_to_the_receivers(loss):
     by_mask, by_list = model(), model()
     for frame in range(50):
         a = frame % n
-        kept = by_mask.kept(a)
-        assert by_list.surviving(a, neighbours[a]).tolist() == neighbours[a][kept[neighbours[a]]].tolist()
+        kept = by_mask.kept(a, 0.1 * frame)
+        survivors = by_list.surviving(a, neighbours[a], 0.1 * frame)
+        assert survivors.tolist() == neighbours[a][kept[neighbours[a]]].tolist()
 
 
 @pytest.mark.parametrize(("mean_loss", "mean_burst"), [(0.2, 4.0), (0.1, 2.0)])
