@@ -54,6 +54,35 @@ _CHAIN_KEYS = ("p_good_to_bad", "p_bad_to_good", "loss_good", "loss_bad")
 _TIME_KEYS = ("mean_good_s", "mean_bad_s", "loss_good", "loss_bad")
 
 
+def _is_number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _shortcut(
+    section: dict[str, object], burst_key: str, model: str, own_keys: tuple[str, ...]
+) -> tuple[object, object] | None:
+    """``(mean_loss, burst)`` of a shortcut for ``model``, None if neither key is given.
+
+    Raises:
+        ValueError: one key without the other, another model, or the model's own keys
+            given too (naming the key).
+    """
+    if "mean_loss" not in section and burst_key not in section:
+        return None
+    prefix = "channel.loss."
+    missing = [k for k in ("mean_loss", burst_key) if k not in section]
+    if missing:
+        raise ValueError(
+            f"{prefix}{missing[0]} is missing: give mean_loss and {burst_key} together"
+        )
+    if section.get("model") != model:
+        raise ValueError(f"{prefix}mean_loss and {burst_key} need model {model}")
+    clash = [k for k in own_keys if k in section]
+    if clash:
+        raise ValueError(f"{prefix}{clash[0]} cannot be given with mean_loss and {burst_key}")
+    return section["mean_loss"], section[burst_key]
+
+
 def gilbert_elliott_from_means(section: dict[str, object]) -> dict[str, object]:
     """A ``loss:`` mapping with ``mean_loss`` and ``mean_burst`` turned into the chain's keys.
 
@@ -66,29 +95,14 @@ def gilbert_elliott_from_means(section: dict[str, object]) -> dict[str, object]:
         ValueError: one key without the other, a model other than gilbert_elliott, the
             chain's keys given too, or values out of range (naming the key).
     """
-    if "mean_loss" not in section and "mean_burst" not in section:
+    given = _shortcut(section, "mean_burst", "gilbert_elliott", _CHAIN_KEYS)
+    if given is None:
         return section
     prefix = "channel.loss."
-    missing = [k for k in ("mean_loss", "mean_burst") if k not in section]
-    if missing:
-        raise ValueError(f"{prefix}{missing[0]} is missing: give mean_loss and mean_burst together")
-    if section.get("model") != "gilbert_elliott":
-        raise ValueError(f"{prefix}mean_loss and mean_burst need model gilbert_elliott")
-    clash = [k for k in _CHAIN_KEYS if k in section]
-    if clash:
-        raise ValueError(f"{prefix}{clash[0]} cannot be given with mean_loss and mean_burst")
-    mean_loss, mean_burst = section["mean_loss"], section["mean_burst"]
-    if (
-        isinstance(mean_loss, bool)
-        or not isinstance(mean_loss, (int, float))
-        or not (0.0 <= mean_loss < 1.0)
-    ):
+    mean_loss, mean_burst = given
+    if not (_is_number(mean_loss) and 0.0 <= mean_loss < 1.0):
         raise ValueError(f"{prefix}mean_loss={mean_loss!r:.80} must be a number in [0, 1)")
-    if (
-        isinstance(mean_burst, bool)
-        or not isinstance(mean_burst, (int, float))
-        or not (1.0 <= mean_burst < float("inf"))
-    ):
+    if not (_is_number(mean_burst) and 1.0 <= mean_burst < math.inf):
         raise ValueError(f"{prefix}mean_burst={mean_burst!r:.80} must be a number >= 1 (packets)")
     p_bad_to_good = 1.0 / mean_burst
     p_good_to_bad = mean_loss * p_bad_to_good / (1.0 - mean_loss)
@@ -116,31 +130,14 @@ def gilbert_elliott_time_from_means(section: dict[str, object]) -> dict[str, obj
             gilbert_elliott_time, the time chain's keys given too, or values out of
             range (naming the key).
     """
-    if "mean_loss" not in section and "mean_burst_s" not in section:
+    given = _shortcut(section, "mean_burst_s", "gilbert_elliott_time", _TIME_KEYS)
+    if given is None:
         return section
     prefix = "channel.loss."
-    missing = [k for k in ("mean_loss", "mean_burst_s") if k not in section]
-    if missing:
-        raise ValueError(
-            f"{prefix}{missing[0]} is missing: give mean_loss and mean_burst_s together"
-        )
-    if section.get("model") != "gilbert_elliott_time":
-        raise ValueError(f"{prefix}mean_loss and mean_burst_s need model gilbert_elliott_time")
-    clash = [k for k in _TIME_KEYS if k in section]
-    if clash:
-        raise ValueError(f"{prefix}{clash[0]} cannot be given with mean_loss and mean_burst_s")
-    mean_loss, mean_burst_s = section["mean_loss"], section["mean_burst_s"]
-    if (
-        isinstance(mean_loss, bool)
-        or not isinstance(mean_loss, (int, float))
-        or not (0.0 < mean_loss < 1.0)
-    ):
+    mean_loss, mean_burst_s = given
+    if not (_is_number(mean_loss) and 0.0 < mean_loss < 1.0):
         raise ValueError(f"{prefix}mean_loss={mean_loss!r:.80} must be a number in (0, 1)")
-    if (
-        isinstance(mean_burst_s, bool)
-        or not isinstance(mean_burst_s, (int, float))
-        or not (0.0 < mean_burst_s < math.inf)
-    ):
+    if not (_is_number(mean_burst_s) and 0.0 < mean_burst_s < math.inf):
         raise ValueError(
             f"{prefix}mean_burst_s={mean_burst_s!r:.80} must be a finite number > 0 (seconds)"
         )

@@ -109,12 +109,12 @@ class DigestTrickle(Protocol):
             # that a neighbour which lost the original message shows it.
             state.interval = self.min_interval
             state.next_beacon = r + state.interval
+        if self.overhear:
+            state.heard_consistent += len(obs.consistent_from)
         # At odds with a neighbour: from an inconsistency heard until a digest shows
         # agreement again. Meanwhile the beacon stays at the shortest interval (RFC 6206
         # resets it on every inconsistency heard), so the neighbour at odds keeps
         # hearing this agent's state and the repair goes on even if most frames are lost.
-        if self.overhear:
-            state.heard_consistent += len(obs.consistent_from)
         if obs.stale_neighbour or obs.digest_mismatch:
             state.at_odds = True
         elif obs.digest_match or (self.overhear and obs.consistent_from):
