@@ -17,6 +17,7 @@ from edcbba.core.score import TimeDiscountedReward
 from edcbba.core.state import NO_WINNER
 from edcbba.outcome import Outcome
 from edcbba.scenario import Scenario
+from edcbba.schema import MISSION_MEASURES
 from edcbba.spec import RunSpec
 from edcbba.trace import frame_rows
 
@@ -36,6 +37,8 @@ class RunResult:
     world: list[dict[str, Any]] = field(default_factory=list)
     rounds: list[dict[str, Any]] = field(default_factory=list)
     frames: list[tuple[Any, ...]] = field(default_factory=list)
+    tasks: list[dict[str, Any]] = field(default_factory=list)
+    events: list[dict[str, Any]] = field(default_factory=list)
 
 
 def spec_columns(spec: RunSpec) -> dict[str, Any]:
@@ -121,11 +124,44 @@ def _int_or_none(value: float | int | None) -> int | None:
     return None if value is None else int(value)
 
 
+def _mission_measures(outcome: Outcome) -> dict[str, Any]:
+    """The mission columns: NA without a mission."""
+    mission = outcome.mission
+    if mission is None:
+        return dict.fromkeys(MISSION_MEASURES)
+    record = mission.record
+    known = mission.known
+    completed = known & ~np.isnan(record.completed_s)
+    latency = (record.first_assigned_s - mission.plan.task_arrival_s)[known]
+    latency = latency[~np.isnan(latency)]
+    presumed = [e for e in record.events if e[1] == "failure_presumed"]
+    failed_at = {e[2]: e[0] for e in record.events if e[1] == "agent_failure"}
+    false = sum(1 for e in presumed if e[4] not in failed_at or failed_at[e[4]] > e[0])
+    return {
+        "tasks_total": int(known.sum()),
+        "tasks_completed": int(completed.sum()),
+        "tasks_unfinished": int(known.sum() - completed.sum()),
+        "tasks_served_twice": int(np.count_nonzero(record.services >= 2)),
+        "reward_realised": float(record.reward.sum()),
+        "assignment_latency_mean_s": float(latency.mean()) if latency.size else None,
+        "assignment_latency_max_s": float(latency.max()) if latency.size else None,
+        "agents_failed": len(failed_at),
+        "failures_presumed": len(presumed),
+        "false_presumptions": false,
+        "liveness_beacons": record.liveness_beacons,
+    }
+
+
 def _measures(spec: RunSpec, outcome: Outcome, held: set[int]) -> dict[str, Any]:
     """The measure columns of a completed run, in the schema's order (wall time apart)."""
     log, net, sizes, states = outcome.log, outcome.channel, outcome.sizes, outcome.states
     world = outcome.world
     score = TimeDiscountedReward(world)
+    mission = outcome.mission
+    if mission is not None:
+        # The agents alive at the end; what they plan from where they are.
+        states = [s for s in states if mission.live[s.index]]
+        score = mission.score
     n_min = min(world.n_tasks, spec.scenario.algorithm.bundle_size * world.n_agents)
     diameter = _diameter(outcome.graph)
     upto, total = log.to_agreement, log.total
@@ -149,14 +185,19 @@ def _measures(spec: RunSpec, outcome: Outcome, held: set[int]) -> dict[str, Any]
         "topology_changes": int(net["topology_changes"]),
         "busy_fraction": float(net["busy_fraction"]),
         "total_score": float(sum(score.path_score(s.index, s.path) for s in states)),
-        "total_distance_m": float(sum(score.path_length_m(s.index, s.path) for s in states)),
+        "total_distance_m": (
+            float(sum(score.path_length_m(s.index, s.path) for s in states))
+            if mission is None
+            else mission.record.distance_m
+        ),
         "assigned_tasks": len(held),
         "n_min": n_min,
-        "conflicts": allocation_conflicts(states),
-        "disagreements": disagreements(states),
+        "conflicts": allocation_conflicts(states) if states else 0,
+        "disagreements": disagreements(states) if states else 0,
         "unassigned_claims": int(sum(np.count_nonzero(s.winners == NO_WINNER) for s in states)),
         "diameter": diameter,
         "round_bound": n_min * diameter if diameter is not None else None,
+        **_mission_measures(outcome),
     }
 
 
@@ -169,6 +210,7 @@ def measure(spec: RunSpec, outcome: Outcome, wall_time_s: float | None = None) -
         wall_time_s: how long the run took on its worker, if measured.
     """
     run_id = spec.run_id
+    mission = outcome.mission
     assignments = [
         {
             "run_id": run_id,
@@ -178,6 +220,7 @@ def measure(spec: RunSpec, outcome: Outcome, wall_time_s: float | None = None) -
             "bid": float(state.winning_bids[task]),
         }
         for state in outcome.states
+        if mission is None or mission.live[state.index]
         for order, task in enumerate(state.path)
     ]
     row = spec_columns(spec)
@@ -203,4 +246,36 @@ def measure(spec: RunSpec, outcome: Outcome, wall_time_s: float | None = None) -
     ]
     trace = outcome.trace
     frames = frame_rows(run_id, trace) if trace is not None else []
-    return RunResult(row, assignments, world_rows, round_rows, frames)
+    tasks, events = _mission_rows(run_id, outcome)
+    return RunResult(row, assignments, world_rows, round_rows, frames, tasks, events)
+
+
+def _na(value: float) -> float | None:
+    return None if np.isnan(value) else float(value)
+
+
+def _mission_rows(run_id: str, outcome: Outcome) -> tuple[list[dict], list[dict]]:
+    """The tasks and events rows of a mission (none otherwise)."""
+    mission = outcome.mission
+    if mission is None:
+        return [], []
+    record, plan = mission.record, mission.plan
+    tasks = [
+        {
+            "run_id": run_id,
+            "task": j,
+            "arrival_s": float(plan.task_arrival_s[j]),
+            "first_assigned_s": _na(record.first_assigned_s[j]),
+            "completed_s": _na(record.completed_s[j]),
+            "agent": int(record.completed_by[j]) if record.completed_by[j] >= 0 else None,
+            "reward": float(record.reward[j]),
+            "services": int(record.services[j]),
+        }
+        for j in np.flatnonzero(mission.known).tolist()
+    ]
+    events = [
+        {"run_id": run_id, "t_s": float(t), "kind": kind, "agent": agent, "task": task,
+         "peer": peer}
+        for t, kind, agent, task, peer in sorted(record.events, key=lambda e: e[0])
+    ]  # fmt: skip
+    return tasks, events

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import networkx as nx
 import simpy
@@ -159,6 +160,8 @@ class Outcome:
         graph: the communication graph the medium used.
         sizes: the bytes of a full message and of a digest.
         trace: the frame trace of a traced run, None otherwise.
+        mission: mission mode: the mission (`edcbba.mission.Mission`: who lived, what
+            was served, the events), None otherwise.
     """
 
     world: World
@@ -168,3 +171,4 @@ class Outcome:
     graph: nx.Graph
     sizes: MessageSizes
     trace: FrameTrace | None = None
+    mission: Any = None

@@ -23,6 +23,9 @@ class Results:
         folder: the results folder, or None when the runs went to a temporary one.
         frames: one row per frame and receiver, for a batch run with ``--trace``;
             None otherwise.
+        tasks: mission mode: one row per task (arrival, agreement, service); None
+            otherwise.
+        events: mission mode: one row per event; None otherwise.
     """
 
     runs: pd.DataFrame
@@ -31,6 +34,8 @@ class Results:
     rounds: pd.DataFrame
     folder: Path | None = None
     frames: pd.DataFrame | None = None
+    tasks: pd.DataFrame | None = None
+    events: pd.DataFrame | None = None
 
     def compare(
         self,

@@ -29,9 +29,11 @@ from pydantic import (
 
 from edcbba.protocols import PROTOCOLS, make_protocol, parse_protocol
 from edcbba.scenario_checks import unread_key_errors
+from edcbba.scenario_mission import MAX_GENERATED, EventConfig, MissionConfig
 from edcbba.scenario_mobility import MobilityConfig
 from edcbba.scenario_types import (
     INT64_MAX,
+    MAX_ROUNDS,
     Float,
     NonNegativeFloat,
     Point,
@@ -103,10 +105,21 @@ class TasksConfig(Strict):
     value: PositiveFloat = 100.0
     duration_s: NonNegativeFloat = 0.0
     positions: list[Point] | None = None
+    earliest_s: NonNegativeFloat | None = Field(
+        default=None, description="mission mode: service may start this long after arrival"
+    )
+    deadline_s: NonNegativeFloat | None = Field(
+        default=None, description="mission mode: service must start this long after arrival"
+    )
 
     @model_validator(mode="after")
     def _explicit_positions(self) -> TasksConfig:
         _check_explicit(self.placement, self.positions, self.count, "world.tasks")
+        if (self.deadline_s or 0.0) < (self.earliest_s or 0.0) and self.deadline_s is not None:
+            raise ValueError(
+                f"world.tasks.deadline_s = {self.deadline_s} is before earliest_s = "
+                f"{self.earliest_s}: the window is empty"
+            )
         return self
 
 
@@ -190,6 +203,10 @@ class AlgorithmConfig(Strict):
     rounds: RoundCount | None = Field(
         default=None, description="run length for termination 'rounds'"
     )
+    failure_timeout_s: PositiveFloat | None = Field(
+        default=None,
+        description="mission mode: a neighbour silent this long is taken for failed",
+    )
 
     @field_validator("protocol")
     @classmethod
@@ -233,6 +250,8 @@ class Scenario(Strict):
         description="the radio channel; keys, presets and defaults are netsim's "
         "(netsim.channel_config_from_mapping)",
     )
+    mission: MissionConfig | None = None
+    events: Annotated[list[EventConfig], Field(max_length=10_000)] = Field(default_factory=list)
     sweep: dict[str, list[Any]] = Field(default_factory=dict)
 
     # The channel section parsed by netsim, once, when the scenario is validated.
@@ -245,6 +264,11 @@ class Scenario(Strict):
             self._channel_config = channel_config_from_mapping(self.channel)
         except ChannelConfigError as exc:
             raise ValueError(str(exc)) from None
+        return self
+
+    @model_validator(mode="after")
+    def _mission_rules(self) -> Scenario:
+        _check_mission(self)
         return self
 
     @field_validator("name")
@@ -316,6 +340,96 @@ class Scenario(Strict):
             yield swept, resolved
 
 
+def _check_mission(sc: Scenario) -> None:
+    """The rules that tie ``mission``, ``events`` and mobility together (see the README)."""
+    model = sc.world.agents.mobility.model
+    if sc.mission is None:
+        if sc.events:
+            raise ValueError("events: timed events need a mission section (mission.duration_s)")
+        if model == "follow_plan":
+            raise ValueError(
+                "world.agents.mobility.model = 'follow_plan': agents follow their plans only "
+                "in a mission; add mission.duration_s or choose another model"
+            )
+        return
+    if model not in ("static", "follow_plan"):
+        raise ValueError(
+            f"world.agents.mobility.model = {model!r}: in a mission the agents fly their "
+            "paths; allowed: follow_plan (the mission's default)"
+        )
+    if sc.algorithm.mode != "sync":
+        raise ValueError(
+            "algorithm.mode = 'async': mission mode runs in sync rounds; allowed: sync"
+        )
+    duration = sc.mission.duration_s
+    if duration / sc.algorithm.round_s > MAX_ROUNDS:
+        raise ValueError(
+            f"mission.duration_s = {duration}: at most {MAX_ROUNDS} rounds of "
+            f"algorithm.round_s = {sc.algorithm.round_s}"
+        )
+    width, height = sc.world.area_m
+    agents = sc.world.agents.count
+    tasks = sc.world.tasks.count
+    joined_at = [0.0] * agents
+    timed = sorted(
+        (e for e in sc.events if e.at_s is not None), key=lambda e: (e.at_s, e.kind != "agent_join")
+    )
+    for n, event in enumerate(sc.events):
+        where = f"events[{n}]"
+        if event.at_s is not None and event.at_s >= duration:
+            raise ValueError(
+                f"{where}.at_s = {event.at_s}: never happens in a mission of "
+                f"mission.duration_s = {duration}"
+            )
+        if event.start_s is not None and event.start_s >= duration:
+            raise ValueError(f"{where}.start_s = {event.start_s}: at or after the mission's end")
+        for m, (x, y) in enumerate(event.positions or []):
+            if not (0 <= x <= width and 0 <= y <= height):
+                raise ValueError(
+                    f"{where}.positions[{m}] = [{x}, {y}] lies outside area_m [{width}, {height}]"
+                )
+        if event.rate_per_s is not None:
+            span = min(event.end_s or duration, duration) - (event.start_s or 0.0)
+            expected = event.rate_per_s * span
+            if expected > MAX_GENERATED:
+                raise ValueError(
+                    f"{where}.rate_per_s = {event.rate_per_s}: {expected:.0f} expected events "
+                    f"over {span} s; at most {MAX_GENERATED}"
+                )
+            if event.kind == "task_arrivals":
+                tasks += generated_bound(expected)
+    for event in timed:
+        if event.kind == "agent_join":
+            joined_at += [event.at_s] * event.size
+        elif event.kind == "task_arrival":
+            tasks += event.size
+    for n, event in enumerate(sc.events):
+        for agent in event.agents or []:
+            if agent >= len(joined_at) or joined_at[agent] > event.at_s:
+                raise ValueError(
+                    f"events[{n}].agents: agent {agent} does not exist at at_s = {event.at_s} "
+                    f"(agents 0..{agents - 1} start; joins add the next ids)"
+                )
+    if len(joined_at) > MAX_AGENTS:
+        raise ValueError(
+            f"world.agents.count + joins = {len(joined_at)}: at most {MAX_AGENTS} agents"
+        )
+    if len(joined_at) * tasks > MAX_AGENT_TASKS:
+        raise ValueError(
+            f"agents x tasks over the mission (arrivals included, generators at their "
+            f"bound) = {len(joined_at)} x {tasks}: at most {MAX_AGENT_TASKS}"
+        )
+
+
+def generated_bound(expected: float) -> int:
+    """The most events a Poisson generator of mean ``expected`` is allowed to draw.
+
+    Ten standard deviations above the mean: the tables are sized for it, and a draw
+    beyond it (probability below 1e-20) is cut there.
+    """
+    return int(math.ceil(expected + 10.0 * math.sqrt(expected) + 10.0))
+
+
 def _set_dotted(data: dict[str, Any], key: str) -> dict[str, Any]:
     """The dict that holds the last part of a dotted key; error if any part is unknown."""
     node: Any = data
@@ -323,6 +437,12 @@ def _set_dotted(data: dict[str, Any], key: str) -> dict[str, Any]:
     # Open sections: their keys are checked by their owners (netsim, the protocol).
     open_section = parts[0] == "channel" or parts[:2] == ["algorithm", "params"]
     for depth, part in enumerate(parts):
+        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            # A list item (``events.0.rate_per_s``) by its index.
+            if depth == len(parts) - 1:
+                raise ScenarioError(f"sweep key '{key}': sweep a key of the item, not the item")
+            node = node[int(part)]
+            continue
         if open_section and isinstance(node, dict) and part not in node and depth > 0:
             if depth < len(parts) - 1:
                 node[part] = {}

@@ -10,23 +10,43 @@ the algorithm and world sections are here.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from typing import Any
 
 from netsim.readers import explicit_keys, unread_keys
 
 __all__ = ["SELECTORS", "unread_key_errors"]
 
-#: Dotted key -> (does this resolved scenario read it, which settings do).
-SELECTORS: dict[str, tuple[Callable[[Any], bool], str]] = {
+#: Dotted key -> (does this resolved scenario read it, which settings do[, the setting
+#: to change, if not the first word of those]).
+SELECTORS: dict[str, tuple[Any, ...]] = {
     "algorithm.min_interval_s": (lambda sc: sc.algorithm.mode == "async", "algorithm.mode async"),
     "algorithm.quiet_rounds": (
-        lambda sc: sc.algorithm.termination == "quiet",
-        "algorithm.termination quiet",
+        lambda sc: sc.algorithm.termination == "quiet" and sc.mission is None,
+        "algorithm.termination quiet, without a mission",
     ),
     "algorithm.rounds": (
-        lambda sc: sc.algorithm.termination == "rounds",
-        "algorithm.termination rounds",
+        lambda sc: sc.algorithm.termination == "rounds" and sc.mission is None,
+        "algorithm.termination rounds, without a mission",
+    ),
+    "algorithm.termination": (
+        lambda sc: sc.mission is None,
+        "a run without a mission (a mission ends at mission.duration_s)",
+        "the mission section",
+    ),
+    "algorithm.max_rounds": (
+        lambda sc: sc.mission is None,
+        "a run without a mission (a mission ends at mission.duration_s)",
+        "the mission section",
+    ),
+    "algorithm.failure_timeout_s": (
+        lambda sc: sc.mission is not None, "mission mode", "the mission section"
+    ),
+    "world.tasks.earliest_s": (
+        lambda sc: sc.mission is not None, "mission mode", "the mission section"
+    ),
+    "world.tasks.deadline_s": (
+        lambda sc: sc.mission is not None, "mission mode", "the mission section"
     ),
     "world.agents.link_range_m": (
         lambda sc: sc.world.agents.placement == "chained",
@@ -83,7 +103,8 @@ _CHANNEL_SETTING = "the channel's models"
 
 
 def _setting_names(key: str) -> str:
-    return SELECTORS[key][1].split(" ")[0]
+    entry = SELECTORS[key]
+    return entry[2] if len(entry) > 2 else entry[1].split(" ")[0]
 
 
 def _message(scenario: Any, key: str, readers: str, setting: str) -> str:

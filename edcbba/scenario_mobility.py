@@ -14,6 +14,7 @@ __all__ = ["MOBILITY_KEYS", "MobilityConfig"]
 #: Mobility model -> its keys and their defaults (`netsim.mobility`).
 MOBILITY_KEYS: dict[str, dict[str, float | None]] = {
     "static": {},
+    "follow_plan": {},
     "random_waypoint": {"speed_min_mps": 0.5, "speed_max_mps": 2.0, "pause_s": 0.0},
     "gauss_markov": {
         "mean_speed_mps": 1.0,
@@ -29,13 +30,15 @@ MOBILITY_KEYS: dict[str, dict[str, float | None]] = {
 class MobilityConfig(Strict):
     """How the agents move while they allocate (`netsim.mobility`); static by default.
 
+    ``follow_plan`` (mission mode only, and its default): each agent flies to the first
+    task of its path at its speed and serves it (`edcbba.mission`).
     ``random_waypoint`` (speed_min_mps, speed_max_mps, pause_s), ``gauss_markov``
     (mean_speed_mps, speed_sigma_mps, heading_sigma_rad, alpha, step_s) or ``trace``
     (samples: ``[t_s, agent, x, y]`` rows, linear in between; a scenario may give
     ``file:`` a CSV of them instead). A key the chosen model does not read is an error.
     """
 
-    model: Literal["static", "random_waypoint", "gauss_markov", "trace"] = "static"
+    model: Literal["static", "follow_plan", "random_waypoint", "gauss_markov", "trace"] = "static"
     speed_min_mps: PositiveFloat | None = None
     speed_max_mps: PositiveFloat | None = None
     pause_s: NonNegativeFloat | None = None

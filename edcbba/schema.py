@@ -16,6 +16,7 @@ from dataclasses import dataclass
 __all__ = [
     "AGREEMENT_MEASURES",
     "ERROR_COLUMNS",
+    "MISSION_MEASURES",
     "OPTIONAL_TABLES",
     "RUN_DTYPES",
     "RUN_MEASURES",
@@ -108,6 +109,33 @@ RUN_MEASURES = _columns(
     ("unassigned_claims", "Int64", "winner entries that name no agent, over all agents"),
     ("diameter", "Int64", "hop diameter of the communication graph (empty if disconnected)"),
     ("round_bound", "Int64", "N_min * D, the paper's convergence bound in rounds"),
+    ("tasks_total", "Int64", "mission: tasks that arrived before its end (NA: no mission)"),
+    ("tasks_completed", "Int64", "mission: tasks whose service ended before the mission's end"),
+    ("tasks_unfinished", "Int64", "mission: tasks_total - tasks_completed"),
+    ("tasks_served_twice", "Int64", "mission: tasks whose service two or more agents started"),
+    (
+        "reward_realised",
+        "Float64",
+        "mission: sum over completed tasks of value exp(-discount (start - reference))",
+    ),
+    (
+        "assignment_latency_mean_s",
+        "Float64",
+        "mission: mean over tasks of (first agreement on a live winner - arrival), s",
+    ),
+    ("assignment_latency_max_s", "Float64", "mission: the largest of those latencies, s"),
+    ("agents_failed", "Int64", "mission: agents that crashed"),
+    (
+        "failures_presumed",
+        "Int64",
+        "mission: (agent, neighbour) presumptions of failure after failure_timeout_s",
+    ),
+    ("false_presumptions", "Int64", "mission: presumptions of an agent that was alive"),
+    (
+        "liveness_beacons",
+        "Int64",
+        "mission: digests sent only to show an agent is alive (in digests_total too)",
+    ),
     ("wall_time_s", "Float64", "wall-clock time of the run on its worker, s"),
 )
 
@@ -140,6 +168,36 @@ TABLE_COLUMNS: dict[str, tuple[Column, ...]] = {
         ("digests", "Int64", "digest beacons sent in the round"),
         ("changed_agents", "Int64", "agents whose bids or winners changed (sync only)"),
     ),
+    # Present iff the scenario is a mission; one row per task.
+    "tasks": _columns(
+        ("run_id", "string", "the run (tasks.parquet: only for a mission)"),
+        ("task", "Int64", "task id (the world's tasks first, then arrivals in time order)"),
+        ("arrival_s", "Float64", "when the task became known, s"),
+        (
+            "first_assigned_s",
+            "Float64",
+            "first round start at which every live agent named one live winner (NA: never)",
+        ),
+        ("completed_s", "Float64", "when its first completed service ended (NA: unfinished)"),
+        ("agent", "Int64", "the agent that completed it (NA: unfinished)"),
+        ("reward", "Float64", "the reward earned (0: unfinished)"),
+        ("services", "Int64", "services of it started (2 or more: served twice)"),
+    ),
+    # Present iff the scenario is a mission; one row per event, in time order.
+    "events": _columns(
+        ("run_id", "string", "the run (events.parquet: only for a mission)"),
+        ("t_s", "Float64", "simulated time, s"),
+        (
+            "kind",
+            "string",
+            "task_arrival, agent_join, agent_failure, service_start, service_end, "
+            "service_lost (its agent crashed), task_dropped (reached after its deadline), "
+            "failure_presumed (agent presumed peer failed)",
+        ),
+        ("agent", "Int64", "the agent (NA for task_arrival)"),
+        ("task", "Int64", "the task (NA where none)"),
+        ("peer", "Int64", "failure_presumed: the agent presumed failed"),
+    ),
     # Present iff the batch ran with --trace; one row per frame and receiver.
     "frames": _columns(
         ("run_id", "string", "the run (frames.parquet: only in a batch run with --trace)"),
@@ -163,8 +221,16 @@ TABLE_COLUMNS: dict[str, tuple[Column, ...]] = {
 #: Every table of a results folder.
 TABLES = ("runs", *TABLE_COLUMNS)
 
-#: Tables a results folder holds only sometimes (``frames``: a batch run with --trace).
-OPTIONAL_TABLES = ("frames",)
+#: Tables a results folder holds only sometimes (``frames``: a batch run with --trace;
+#: ``tasks`` and ``events``: a mission).
+OPTIONAL_TABLES = ("tasks", "events", "frames")
+
+#: The run measures of mission mode: NA in an allocation-only run.
+MISSION_MEASURES = (
+    "tasks_total", "tasks_completed", "tasks_unfinished", "tasks_served_twice",
+    "reward_realised", "assignment_latency_mean_s", "assignment_latency_max_s",
+    "agents_failed", "failures_presumed", "false_presumptions", "liveness_beacons",
+)  # fmt: skip
 
 #: The measures counted up to agreement: NA in a run that never agreed, so that every
 #: mean of one is a mean over the runs that agreed (reports say n/N beside it).

@@ -9,12 +9,17 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 
+import networkx as nx
+import numpy as np
 import simpy
 
 from edcbba.asyncmode import run_async
+from edcbba.core.mission_score import WindowedReward
 from edcbba.core.score import TimeDiscountedReward
 from edcbba.core.state import TeamState
 from edcbba.messages import MessageSizes
+from edcbba.mission import Mission, make_plan
+from edcbba.mission_sync import run_mission
 from edcbba.outcome import Outcome, RunContext, RunLog, Termination
 from edcbba.protocols import make_protocol
 from edcbba.spec import RunSpec, replicate_streams
@@ -52,13 +57,26 @@ def simulate(
     if sc.world.agents.mobility.model == "trace":
         # A trace says where the agents start too.
         world = dataclasses.replace(world, agent_positions_m=mobility.positions_at(0.0))
+    mission = None
+    team_score = None
+    if sc.mission is not None:
+        plan = make_plan(sc, world, streams["events"])
+        world = plan.world
+        team_score = WindowedReward(
+            world.task_positions_m, world.task_values, world.task_durations_s,
+            plan.task_reference_s, plan.task_earliest_s, plan.task_deadline_s,
+            world.agent_speeds_mps, world.discount_per_s,
+        )  # fmt: skip
+        team = TeamState.initial(world.n_agents, world.n_tasks)
+        mission = Mission(plan, team, team_score)
+        mission.advance(0.0)
+        mobility = mission
     env = simpy.Environment()
     observer = trace if isinstance(trace, FrameTrace) else None
     if trace is True:
         observer = run_trace(world.n_agents)
-    medium = Medium(
-        env, channel, world.agent_positions_m, streams["channel"], observer, mobility=mobility
-    )
+    start_m = world.agent_positions_m if mission is None else mission.positions_at(0.0)
+    medium = Medium(env, channel, start_m, streams["channel"], observer, mobility=mobility)
     protocol = make_protocol(algo.protocol, algo.params)
     # Full messages are sized with the neighbour bitmap whenever the protocol prunes
     # relays in sync mode, in either mode, so that both modes report the same size.
@@ -68,9 +86,9 @@ def simulate(
     )
     ctx = RunContext(
         env=env,
-        team=TeamState.initial(world.n_agents, world.n_tasks),
+        team=mission.team if mission else TeamState.initial(world.n_agents, world.n_tasks),
         radios=[medium.radio(i) for i in range(world.n_agents)],
-        score=TimeDiscountedReward(world),
+        score=team_score if team_score is not None else TimeDiscountedReward(world),
         protocol=protocol,
         bundle_size=algo.bundle_size,
         round_s=algo.round_s,
@@ -84,5 +102,28 @@ def simulate(
         on_round=on_round,
         channel_counts=medium.counts,
     )
-    log = DRIVERS[algo.mode](ctx)
-    return Outcome(world, ctx.team.agents, log, medium.counts(), medium.graph(), sizes, observer)
+    if mission is None:
+        log = DRIVERS[algo.mode](ctx)
+        graph = medium.graph()
+    else:
+        log = run_mission(ctx, mission, algo.failure_timeout_s)
+        known = int(mission.known.sum())
+        sizes = MessageSizes.measure(known, world.n_agents, pruning.carries_neighbours)
+        graph = mission_graph(mission, channel.range_m)
+    return Outcome(
+        world, ctx.team.agents, log, medium.counts(), graph, sizes, observer, mission
+    )
+
+
+def mission_graph(mission: Mission, range_m: float) -> nx.Graph:
+    """The live agents' unit-disk graph at the mission's end (positions as ``pos``)."""
+    positions = mission.positions_at(mission.now)
+    graph = nx.Graph()
+    live = np.flatnonzero(mission.live).tolist()
+    graph.add_nodes_from((i, {"pos": tuple(map(float, positions[i]))}) for i in live)
+    for n, a in enumerate(live):
+        for b in live[n + 1 :]:
+            distance = float(np.hypot(*(positions[a] - positions[b])))
+            if distance <= range_m:
+                graph.add_edge(a, b, distance_m=distance)
+    return graph

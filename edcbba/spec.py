@@ -19,7 +19,17 @@ _MOBILITY_PARAMS = (
 )  # fmt: skip
 
 #: Purposes of the random streams of a replicate, in spawn order. New ones go at the end.
-STREAMS = ("agents", "tasks", "channel", "algorithm", "mobility")
+STREAMS = ("agents", "tasks", "channel", "algorithm", "mobility", "events")
+
+#: Keys added after results were stored, with the value that means "as before": left
+#: out of the hash at that value, so stored results keep their ids.
+_LATER_DEFAULTS = (
+    (("mission",), None),
+    (("events",), []),
+    (("algorithm", "failure_timeout_s"), None),
+    (("world", "tasks", "earliest_s"), None),
+    (("world", "tasks", "deadline_s"), None),
+)
 
 
 @dataclass(frozen=True)
@@ -47,6 +57,13 @@ class RunSpec:
         agents = data["world"]["agents"]
         if agents.get("mobility") == {"model": "static", **dict.fromkeys(_MOBILITY_PARAMS)}:
             del agents["mobility"]
+        for path, default in _LATER_DEFAULTS:
+            *parents, last = path
+            node = data
+            for part in parents:
+                node = node[part]
+            if node.get(last, default) == default:
+                node.pop(last, None)
         text = json.dumps({"run": data, "replicate": self.replicate}, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 

@@ -11,6 +11,8 @@ Layout of ``DIR``::
     worlds.parquet
     rounds.parquet
     frames.parquet       only after a traced batch (``--trace``): one row per frame and receiver
+    tasks.parquet        only for a mission: one row per task
+    events.parquet       only for a mission: one row per event
 
 Every file is written under a temporary name and renamed into place, so a reader (or a
 resumed batch) never sees half a file; files get the mode the umask gives (not
@@ -53,6 +55,7 @@ from edcbba.run import RunResult, RunSpec
 from edcbba.scenario import Scenario
 from edcbba.schema import ERROR_COLUMNS, RUN_DTYPES, TABLE_COLUMNS, table_columns
 from edcbba.store_check import (
+    MISSION_TABLES,
     Chunk,
     Verified,
     chunk_manifest,
@@ -161,14 +164,21 @@ def atomic_write_parquet(path: Path, frame: pd.DataFrame) -> None:
 
 #: Column types of frames.parquet.
 FRAME_DTYPES = {c.name: c.dtype for c in TABLE_COLUMNS["frames"]}
+#: Column types of the mission tables (the others keep the types their rows have).
+TABLE_DTYPES = {
+    name: {c.name: c.dtype for c in TABLE_COLUMNS[name]} if name in MISSION_TABLES else {}
+    for name in TABLE_COLUMNS
+}
 
 
-def tables(results: Sequence[RunResult], traced: bool = False) -> dict[str, pd.DataFrame]:
-    """The four tidy tables of some runs, and ``frames`` if they were traced."""
+def tables(
+    results: Sequence[RunResult], traced: bool = False, mission: bool = False
+) -> dict[str, pd.DataFrame]:
+    """The four tidy tables of some runs; ``frames`` if traced; a mission's two more."""
     frames = {"runs": normalise_runs(pd.DataFrame([r.run for r in results]))}
-    for name in ("assignments", "worlds", "rounds"):
+    for name in ("assignments", "worlds", "rounds", *(MISSION_TABLES if mission else ())):
         rows = [row for r in results for row in getattr(r, "world" if name == "worlds" else name)]
-        frames[name] = pd.DataFrame(rows, columns=COLUMNS[name])
+        frames[name] = pd.DataFrame(rows, columns=COLUMNS[name]).astype(TABLE_DTYPES[name])
     if traced:
         rows = [row for r in results for row in r.frames]
         frames["frames"] = pd.DataFrame(rows, columns=COLUMNS["frames"]).astype(FRAME_DTYPES)
@@ -200,6 +210,7 @@ class ResultsStore:
         self.scenario = scenario
         self.scenario_text = scenario_text
         self.trace = trace
+        self.mission = scenario.mission is not None
 
     # Opening -----------------------------------------------------------------
 
@@ -281,11 +292,11 @@ class ResultsStore:
             return
         checked = self._verified()  # before this chunk's files exist, so it is listed once
         chunk = uuid.uuid4().hex[:12]
-        frames = tables(results, self.trace)
+        frames = tables(results, self.trace, self.mission)
         entries: dict[str, dict[str, Any]] = {}
         written: list[Path] = []
         try:
-            for name in chunk_tables(self.trace):
+            for name in chunk_tables(self.trace, self.mission):
                 path = self.parts / f"{name}-{chunk}.parquet"
                 data = parquet_bytes(frames[name].assign(_part=chunk))
                 atomic_write_bytes(path, data)
@@ -358,8 +369,11 @@ class ResultsStore:
         order = {spec.run_id: spec.index for spec in specs}
         chosen = self._chosen()
         out = {"runs": normalise_runs(self._read("runs", chosen, order).reset_index(drop=True))}
-        for name in ("assignments", "worlds", "rounds", *(("frames",) if self.trace else ())):
+        extra = (*(("frames",) if self.trace else ()), *(MISSION_TABLES if self.mission else ()))
+        for name in ("assignments", "worlds", "rounds", *extra):
             out[name] = self._read(name, chosen, order).reset_index(drop=True)
+            if name in MISSION_TABLES:
+                out[name] = out[name].astype(TABLE_DTYPES[name])
         if "frames" in out:
             out["frames"] = out["frames"].astype(FRAME_DTYPES)
         else:

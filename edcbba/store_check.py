@@ -29,13 +29,17 @@ import pandas as pd
 
 #: The tables of every chunk, the runs part last.
 TABLES = ("assignments", "worlds", "rounds", "runs")
-#: Tables a chunk holds only when its batch asked for them (``frames``: traced).
-OPTIONAL_TABLES = ("frames",)
+#: Tables a chunk holds only when its batch asked for them (``frames``: traced;
+#: ``tasks`` and ``events``: a mission).
+OPTIONAL_TABLES = ("frames", "tasks", "events")
+#: The tables of a mission's chunks beyond the four.
+MISSION_TABLES = ("tasks", "events")
 
 
-def chunk_tables(traced: bool) -> tuple[str, ...]:
+def chunk_tables(traced: bool, mission: bool = False) -> tuple[str, ...]:
     """The tables a chunk is written with, in writing order, the runs part last."""
-    return (*TABLES[:-1], *(OPTIONAL_TABLES if traced else ()), TABLES[-1])
+    extra = (*(("frames",) if traced else ()), *(MISSION_TABLES if mission else ()))
+    return (*TABLES[:-1], *extra, TABLES[-1])
 
 
 MANIFEST_PREFIX = "chunk-"

@@ -147,10 +147,16 @@ class _Heard:
     causes: list[list[Delivery]] | None
     dirty: np.ndarray
     full: list[list[Delivery]]
+    arrived: list[list[Delivery]]
 
 
-def _consensus_phase(ctx: RunContext, features: SyncFeatures, round_index: int) -> _Heard:
-    """Apply what arrived since the last round; which agents' views moved."""
+def _consensus_phase(
+    ctx: RunContext, features: SyncFeatures, round_index: int, absent: np.ndarray | None = None
+) -> _Heard:
+    """Apply what arrived since the last round; which agents' views moved.
+
+    ``absent`` (mission mode): agents whose arrivals are discarded unread.
+    """
     team = ctx.team
     n_agents = len(team.agents)
     causes = features.pruning.causes(n_agents)
@@ -158,10 +164,13 @@ def _consensus_phase(ctx: RunContext, features: SyncFeatures, round_index: int) 
         empty = [[] for _ in range(n_agents)]
         no_full = [[] for _ in range(n_agents)]
         return _Heard(
-            np.zeros(n_agents, dtype=bool), empty, causes, np.ones(n_agents, bool), no_full
-        )
+            np.zeros(n_agents, dtype=bool), empty, causes, np.ones(n_agents, bool), no_full,
+            [[] for _ in range(n_agents)],
+        )  # fmt: skip
     bids_before, winners_before = team.winning_bids.copy(), team.winners.copy()
     arrived = [radio.take_arrived() for radio in ctx.radios]
+    if absent is not None:
+        arrived = [[] if absent[i] else a for i, a in enumerate(arrived)]
     full = [[d for d in a if isinstance(d.payload, StateMessage)] for a in arrived]
     digests = [[d.payload for d in a if isinstance(d.payload, DigestMessage)] for a in arrived]
     features.pruning.heard(arrived)
@@ -170,7 +179,7 @@ def _consensus_phase(ctx: RunContext, features: SyncFeatures, round_index: int) 
     dirty = np.any(team.winning_bids != bids_before, axis=1) | np.any(
         team.winners != winners_before, axis=1
     )
-    return _Heard(stale, digests, causes, dirty, full)
+    return _Heard(stale, digests, causes, dirty, full, arrived)
 
 
 def _digest_checks(team: TeamState, heard: _Heard, overhears: bool):
@@ -235,28 +244,48 @@ def _send_phase(
     states: list,
     seen: _Observed,
     last_state: tuple[np.ndarray, np.ndarray],
-) -> tuple[int, int, int]:
-    """Each agent asks its protocol what to send and sends it; returns the counts."""
+    agents: Sequence[int] | None = None,
+    full_bytes: int | None = None,
+) -> tuple[int, int, int, list[int]]:
+    """Each agent asks its protocol what to send and sends it.
+
+    Args:
+        ctx: the run.
+        features: the protocol's extra work.
+        states: each agent's protocol timers.
+        seen: what every agent observes this round.
+        last_state: the bids and winners the full messages carry.
+        agents: who may send (mission mode: the live agents); default every agent.
+        full_bytes: a full message's size, if not ``ctx.sizes.full`` (mission mode).
+
+    Returns:
+        Full messages, digests and bytes sent, and the agents that sent.
+    """
     team, sizes, protocol = ctx.team, ctx.sizes, ctx.protocol
+    full_size = sizes.full if full_bytes is None else full_bytes
     round_index = seen.round_index
     full_sent = digests_sent = bytes_sent = 0
+    senders: list[int] = []
     snapshot = None
-    for i, radio in enumerate(ctx.radios):
+    for i in range(len(ctx.radios)) if agents is None else agents:
+        radio = ctx.radios[i]
         action = protocol.decide(seen.of(i), states[i])
         if action == Send.FULL:
             if snapshot is None:
                 snapshot = (*last_state, team.timestamps.copy())
             message = StateMessage(snapshot, i, round_index, features.pruning.neighbours(i))
-            radio.send(message, sizes.full)
+            radio.send(message, full_size)
             features.evidence.sent(message)
             full_sent += 1
-            bytes_sent += sizes.full
+            bytes_sent += full_size
+            senders.append(i)
         elif action == Send.DIGEST:
             digest = state_digest(team.winning_bids[i], team.winners[i])
             radio.send(DigestMessage(i, digest, round_index), sizes.digest)
             digests_sent += 1
             bytes_sent += sizes.digest
-    return full_sent, digests_sent, bytes_sent
+            senders.append(i)
+    return full_sent, digests_sent, bytes_sent, senders
 
 
 def sync_team(ctx: RunContext, monitor: SyncMonitor):
@@ -287,7 +316,7 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
             round_index, changed, heard.stale, mismatch, covered, matched, consistent
         )
         sent = _send_phase(ctx, features, states, seen, (last_bids, last_winners))
-        monitor.count_sent(*sent)
+        monitor.count_sent(*sent[:3])
         yield ctx.env.timeout(ctx.round_s)
         round_index += 1
 

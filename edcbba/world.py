@@ -83,7 +83,8 @@ def make_mobility(cfg: WorldConfig, start_m: np.ndarray, rng: np.random.Generato
     mob = cfg.agents.mobility
     params = mob.params()
     n = start_m.shape[0]
-    if mob.model == "static":
+    if mob.model in ("static", "follow_plan"):
+        # follow_plan: the mission moves the agents (edcbba.mission.Mission).
         return Mobility(start_m)
     if mob.model == "trace":
         return Trace([tuple(row) for row in params["samples"]], n)
