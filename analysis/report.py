@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from analysis.missions import is_mission, write_mission_report
 from analysis.paper import write_report
 from analysis.study import write_study_report
 
@@ -44,7 +45,9 @@ def write_report_for(folder: str | Path, out: str | Path | None = None) -> Path:
     runs_path = Path(folder) / "runs.parquet"
     if not runs_path.exists():
         raise FileNotFoundError(f"{folder}: no runs.parquet (is this a results folder?)")
-    runs = pd.read_parquet(runs_path, columns=["protocol", "loss_p"])
+    runs = pd.read_parquet(runs_path)
+    if is_mission(runs):
+        return write_mission_report(folder, out)
     if is_paper_setting(runs):
         return write_report(folder, out)
     return write_study_report(folder, out)

@@ -162,10 +162,10 @@ def versus_baseline(
     return pd.DataFrame(rows)
 
 
-def _with_interval(table: pd.DataFrame) -> pd.DataFrame:
-    """The paired changes as one readable cell each: ``mean [low, high]``."""
+def _with_interval(table: pd.DataFrame, measures=VERSUS_MEASURES) -> pd.DataFrame:
+    """The paired changes of ``measures`` as one readable cell each: ``mean [low, high]``."""
     shown = table.copy()
-    for metric in VERSUS_MEASURES:
+    for metric in measures:
         mean, low, high = (shown.pop(f"{metric}_pct{s}") for s in ("", "_low", "_high"))
         shown[f"{metric} %"] = [
             _change(m, lo, hi) for m, lo, hi in zip(mean, low, high, strict=True)

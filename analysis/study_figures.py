@@ -45,6 +45,9 @@ KEY_LABELS = {
     "world.agents.mobility.speed_max_mps": "top speed (m/s)",
     "channel.range_m": "range (m)",
     "channel.mac.kind": "MAC",
+    "events.0.rate_per_s": "task arrivals per second",
+    "events.1.rate_per_s": "crashes per second",
+    "world.agents.speed_mps": "agent speed (m/s)",
     "world.agents.count": "agents N_a",
     "world.tasks.count": "tasks N_t",
     "algorithm.bundle_size": "bundle size K",
@@ -149,7 +152,9 @@ def protocol_colors(protocols) -> dict:
     return {p: cmap(i % 10) for i, p in enumerate(dict.fromkeys(protocols))}
 
 
-def plot_study(table: pd.DataFrame, x: str | None, title: str, path: Path) -> None:
+def plot_study(
+    table: pd.DataFrame, x: str | None, title: str, path: Path, metrics=None
+) -> None:
     """Six panels, one per measure: lines against ``x``, or bars if ``x`` is None.
 
     Args:
@@ -157,10 +162,11 @@ def plot_study(table: pd.DataFrame, x: str | None, title: str, path: Path) -> No
         x: the swept key on the x axis, or None for one bar per protocol.
         title: the figure's title.
         path: the PNG file to write.
+        metrics: six ``(column, label, kind)`` panels [default: :data:`METRICS`].
     """
     colors = protocol_colors(table["protocol"])
     fig, axes = plt.subplots(2, 3, figsize=(15, 8.4), constrained_layout=True)
-    for ax, (metric, label, kind) in zip(axes.flat, METRICS, strict=True):
+    for ax, (metric, label, kind) in zip(axes.flat, metrics or METRICS, strict=True):
         if kind == "mean" and table[metric].isna().all():
             ax.text(0.5, 0.5, f"{label}:\nnot measured in this sweep", ha="center",
                     va="center", transform=ax.transAxes)  # fmt: skip

@@ -67,7 +67,7 @@ class EventConfig(Strict):
     duration_s: NonNegativeFloat | None = None
     earliest_s: NonNegativeFloat | None = None
     deadline_s: NonNegativeFloat | None = None
-    rate_per_s: PositiveFloat | None = None
+    rate_per_s: NonNegativeFloat | None = None
     start_s: NonNegativeFloat | None = None
     end_s: NonNegativeFloat | None = None
 
