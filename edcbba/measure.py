@@ -75,7 +75,9 @@ def _resolved(scenario: Scenario, dotted: str) -> Any:
         # As the medium sees it (preset and defaults applied), where it is a field there.
         node, parts = scenario.channel_config, parts[1:]
     for part in parts:
-        if isinstance(node, dict):
+        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]  # a list item (events.0.rate_per_s)
+        elif isinstance(node, dict):
             node = node.get(part)
         elif hasattr(node, part) and not callable(getattr(node, part)):
             node = getattr(node, part)
@@ -87,7 +89,10 @@ def _resolved(scenario: Scenario, dotted: str) -> Any:
 def _raw(scenario: Scenario, dotted: str) -> Any:
     node: Any = scenario.model_dump()
     for part in dotted.split("."):
-        node = node.get(part) if isinstance(node, dict) else None
+        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        else:
+            node = node.get(part) if isinstance(node, dict) else None
     return node
 
 

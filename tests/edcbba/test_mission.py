@@ -103,6 +103,12 @@ def test_an_event_generator_can_be_swept_by_its_index():
     )
     rates = [s.events[0].rate_per_s for _, s in sc.run_settings()]
     assert rates == [0.05, 0.1]
+    data = copy.deepcopy(BASE)
+    data["events"] = [{"kind": "task_arrivals", "rate_per_s": 0.05}]
+    data["sweep"] = {"events.0.rate_per_s": [0.05, 0.1]}
+    data["mission"] = {"duration_s": 40}
+    runs = run_scenario(data).runs
+    assert runs["events.0.rate_per_s"].tolist() == [0.05, 0.1]
 
 
 # Results of a run without a mission ---------------------------------------------------
