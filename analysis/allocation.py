@@ -94,3 +94,80 @@ def draw_allocation(
     fig.suptitle(title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def draw_mission(
+    mission,
+    broadcasts_per_round: Mapping[str, Sequence[int]],
+    title: str,
+    path: str | Path,
+    area_m: tuple[float, float],
+    digests_per_round: Mapping[str, Sequence[int]] | None = None,
+) -> None:
+    """A mission: each agent's flown track, its crash or join, each task's fate; sends.
+
+    Args:
+        mission: the run's `edcbba.mission.Mission` (its tracks, plan and record).
+        broadcasts_per_round: protocol name -> full broadcasts in each round.
+        title: figure title.
+        path: PNG file to write.
+        area_m: the area's size, for the axes.
+        digests_per_round: protocol name -> digests in each round.
+    """
+    fig, (ax, bx) = plt.subplots(
+        1, 2, figsize=(12, 5.8), constrained_layout=True, gridspec_kw={"width_ratios": [1.1, 1]}
+    )
+    colors = protocol_colors(list(broadcasts_per_round))
+    cmap = plt.get_cmap("tab20")
+    plan, record = mission.plan, mission.record
+    for agent in range(plan.world.n_agents):
+        track = mission.track(agent)
+        if len(track):
+            ax.plot(track[:, 0], track[:, 1], "-", color=cmap(agent % 20), lw=1.2, zorder=2)
+            ax.scatter(*track[0], marker="^", s=40, color="black", zorder=4)
+    crashes = [e for e in record.events if e[1] == "agent_failure"]
+    for _, _, agent, _, _ in crashes:
+        track = mission.track(agent)
+        if len(track):
+            ax.scatter(*track[-1], marker="x", s=60, color="tab:red", zorder=5)
+    tasks = plan.world.task_positions_m
+    done = ~np.isnan(record.completed_s)
+    twice = record.services >= 2
+    ax.scatter(tasks[done, 0], tasks[done, 1], marker="s", s=22, color="tab:green", zorder=3)
+    ax.scatter(tasks[~done, 0], tasks[~done, 1], marker="s", s=22, facecolors="none",
+               edgecolors="0.35", zorder=3)  # fmt: skip
+    if twice.any():
+        ax.scatter(tasks[twice, 0], tasks[twice, 1], marker="o", s=110, facecolors="none",
+                   edgecolors="tab:orange", lw=1.4, zorder=3)  # fmt: skip
+    ax.scatter([], [], marker="^", s=40, color="black", label="agent start (or join)")
+    ax.scatter([], [], marker="x", s=60, color="tab:red", label="crash")
+    ax.scatter([], [], marker="s", s=22, color="tab:green", label="task done")
+    ax.scatter([], [], marker="s", s=22, facecolors="none", edgecolors="0.35",
+               label="task unfinished")  # fmt: skip
+    ax.scatter([], [], marker="o", s=110, facecolors="none", edgecolors="tab:orange",
+               label="served twice")  # fmt: skip
+    ax.plot([], [], color="0.4", label="track flown (one colour per agent)")
+    ax.set_xlim(0, area_m[0])
+    ax.set_ylim(0, area_m[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3,
+              frameon=False)  # fmt: skip
+    ax.set_title(f"mission: {int(done.sum())} of {int(mission.known.sum())} tasks done",
+                 fontsize=10)  # fmt: skip
+    for protocol, counts in broadcasts_per_round.items():
+        bx.step(range(len(counts)), counts, where="post", color=colors[protocol],
+                label=f"{protocol.upper()} full")  # fmt: skip
+        digests = (digests_per_round or {}).get(protocol, ())
+        if any(digests):
+            bx.step(range(len(digests)), digests, where="post", color=colors[protocol],
+                    ls="--", label=f"{protocol.upper()} digests")  # fmt: skip
+    bx.set_xlabel("round (s / round_s)")
+    bx.set_ylabel("messages sent in the round")
+    bx.set_title("full broadcasts (solid) and digests (dashed) per round", fontsize=10)
+    bx.legend(fontsize=8)
+    bx.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

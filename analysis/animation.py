@@ -3,7 +3,9 @@
 Each frame of the animation is one round: the communication links, every agent's path
 as it stands at the round, the agents that sent a full message (filled red) or a digest
 (filled blue), an arrow from each sender to the neighbours it reached, and the agents in
-range that lost a frame of the round (orange ring). The data come from
+range that lost a frame of the round (orange ring). In a mission the agents are drawn
+where they are, the tasks that have arrived coloured open, being served or done, and
+the links of that moment. The data come from
 `edcbba.replay.Replay` (any object with its attributes); nothing here simulates.
 """
 
@@ -38,15 +40,29 @@ def _writer(path: Path, fps: float):
     raise ValueError(f"{path.name}: the animation must be a .gif or an .mp4 file")
 
 
+#: A mission's task status (`edcbba.replay.Replay.task_status`) -> colour; 0: not drawn.
+TASK_COLORS = {1: "0.35", 2: "tab:olive", 3: "tab:green"}
+
+
+def _moving(run) -> bool:
+    return getattr(run, "positions", None) is not None
+
+
 def _draw_base(ax, run) -> None:
-    """What stays the same in every frame: the area, links, tasks, agents."""
+    """What stays the same in every frame: the area, links, tasks, agents (if static)."""
     agents, tasks = run.agents_m, run.tasks_m
-    for a, b in run.links:
-        ax.plot(*zip(agents[a], agents[b], strict=True), color="0.85", lw=0.8, zorder=1)
-    ax.scatter(tasks[:, 0], tasks[:, 1], marker="s", s=22, color="0.35", zorder=3,
-               label="task")  # fmt: skip
-    ax.scatter(agents[:, 0], agents[:, 1], marker="^", s=44, color="black", zorder=4,
-               label="agent")  # fmt: skip
+    if not _moving(run):
+        for a, b in run.links:
+            ax.plot(*zip(agents[a], agents[b], strict=True), color="0.85", lw=0.8, zorder=1)
+        ax.scatter(tasks[:, 0], tasks[:, 1], marker="s", s=22, color="0.35", zorder=3,
+                   label="task")  # fmt: skip
+        ax.scatter(agents[:, 0], agents[:, 1], marker="^", s=44, color="black", zorder=4,
+                   label="agent")  # fmt: skip
+    else:
+        ax.scatter([], [], marker="s", s=22, color=TASK_COLORS[1], label="task, open")
+        ax.scatter([], [], marker="s", s=22, color=TASK_COLORS[2], label="being served")
+        ax.scatter([], [], marker="s", s=22, color=TASK_COLORS[3], label="done")
+        ax.scatter([], [], marker="^", s=44, color="black", label="agent")
     ax.set_xlim(0, run.area_m[0])
     ax.set_ylim(0, run.area_m[1])
     ax.set_aspect("equal")
@@ -61,16 +77,44 @@ def _draw_base(ax, run) -> None:
               frameon=False)  # fmt: skip
 
 
+def _draw_moving(ax, run, r: int) -> tuple[list, list[set[int]]]:
+    """A mission's round: links, tasks by status and live agents where they are now."""
+    agents, tasks = run.positions[r], run.tasks_m
+    live = np.flatnonzero(run.live[r])
+    artists: list = []
+    neighbours: list[set[int]] = [set() for _ in range(len(agents))]
+    for n, a in enumerate(live):
+        for b in live[n + 1 :]:
+            if np.hypot(*(agents[a] - agents[b])) <= run.range_m:
+                artists += ax.plot(*zip(agents[a], agents[b], strict=True), color="0.85",
+                                   lw=0.8, zorder=1)  # fmt: skip
+                neighbours[a].add(int(b))
+                neighbours[b].add(int(a))
+    status = run.task_status[r]
+    for code, color in TASK_COLORS.items():
+        shown = tasks[status == code]
+        if len(shown):
+            artists.append(ax.scatter(shown[:, 0], shown[:, 1], marker="s", s=22, color=color,
+                                      zorder=3))  # fmt: skip
+    if live.size:
+        artists.append(ax.scatter(agents[live, 0], agents[live, 1], marker="^", s=44,
+                                  color="black", zorder=4))  # fmt: skip
+    return artists, neighbours
+
+
 def _draw_round(ax, run, r: int, title: str) -> list:
     """The artists of round ``r``: paths, senders, arrows to receivers, losses."""
     agents, tasks = run.agents_m, run.tasks_m
     artists = []
+    neighbours = _neighbours(run)
+    if _moving(run):
+        agents = run.positions[r]
+        artists, neighbours = _draw_moving(ax, run, r)
     for agent, path in enumerate(run.paths[r]):
-        if path:
+        if path and (not _moving(run) or run.live[r][agent]):
             route = np.vstack([agents[agent], tasks[path]])
             artists += ax.plot(route[:, 0], route[:, 1], color="tab:green", lw=1.4, zorder=2)
     frames = run.frames[r]
-    neighbours = _neighbours(run)
     for sender, kind, lost in zip(frames.senders, frames.kinds, frames.lost, strict=True):
         color = KIND_COLORS.get(kind, "tab:purple")
         artists.append(ax.scatter(*agents[sender], marker="^", s=90, color=color, zorder=5))

@@ -113,7 +113,8 @@ def write_mission_report(folder: str | Path, out: str | Path | None = None) -> P
     lines = [
         f"# Mission study: `{name}`",
         "",
-        f"{len(runs)} runs; " + (f"x axis `{x}`" if x else "one bar per protocol")
+        f"{len(runs)} runs; "
+        + (f"x axis `{x}`" if x else "one bar per protocol")
         + (f", one figure per `{facet}`" if facet else "")
         + ". Means over the replicates of each cell, every count up to the mission's "
         "end, as the README's glossary defines them (a frame is every transmission on "

@@ -100,7 +100,7 @@ def make_plan(sc: Scenario, world: World, rng: np.random.Generator) -> MissionPl
             return np.asarray(event.positions, dtype=np.float64).reshape(-1, 2)
         return rng.uniform(*area, size=(event.count, 2))
 
-    order = sorted(range(len(sc.events)), key=lambda n: (sc.events[n].at_s or 0.0))
+    order = sorted(range(len(sc.events)), key=lambda n: sc.events[n].at_s or 0.0)
     # Joins, in time order (the ids validation assigned).
     agent_pos = [world.agent_positions_m]
     join_s = [np.zeros(world.n_agents)]
@@ -323,6 +323,11 @@ class Mission:
                 return pos
             clock = end
         return pos
+
+    def track(self, i: int) -> np.ndarray:
+        """``(k, 2)`` waypoints agent `i` flew through while present, in time order."""
+        points = np.array(self._history_m[i])
+        return points[np.abs(points).max(axis=1) < FAR_M / 2]
 
     # Advancing time ------------------------------------------------------------------
 

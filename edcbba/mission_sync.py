@@ -190,9 +190,7 @@ def _mission_team(ctx: RunContext, mission: Mission, monitor: MissionMonitor, ti
             ctx.on_round(round_index, team)
         if monitor.close_round(int(np.count_nonzero(changed))):
             return
-        seen = _Observed(
-            round_index, changed, heard.stale, mismatch, covered, matched, consistent
-        )
+        seen = _Observed(round_index, changed, heard.stale, mismatch, covered, matched, consistent)
         known = int(np.count_nonzero(mission.known))
         if known not in sizes:
             sizes[known] = MessageSizes.measure(known, n_agents, with_neighbours=carries).full

@@ -52,6 +52,12 @@ class Replay:
         convergence_round: the first agreed round, None if never.
         mode: ``sync`` (rounds) or ``async`` (slices of ``round_s``).
         round_s: the length of a round or slice.
+        positions: a mission: per round, every agent's position at its start (None:
+            the agents stay at ``agents_m``).
+        live: a mission: per round, which agents are alive.
+        task_status: a mission: per round and task, 0 not arrived, 1 open, 2 being
+            served, 3 done.
+        range_m: a mission: the communication range (links are redrawn per round).
     """
 
     agents_m: np.ndarray
@@ -63,6 +69,10 @@ class Replay:
     convergence_round: int | None
     mode: str = "sync"
     round_s: float = 1.0
+    positions: list[np.ndarray] | None = None
+    live: list[np.ndarray] | None = None
+    task_status: list[np.ndarray] | None = None
+    range_m: float | None = None
 
 
 def replay(spec: RunSpec) -> Replay:
@@ -93,6 +103,8 @@ def replay(spec: RunSpec) -> Replay:
         rounds[r].kinds.append(str(kinds[f]))
         rounds[r].lost.append([int(a) for a in np.flatnonzero(dropped)])
     world = outcome.world
+    mission = {} if outcome.mission is None else _mission_frames(outcome.mission, len(paths),
+                                                                round_s)  # fmt: skip
     return Replay(
         agents_m=np.asarray(world.agent_positions_m),
         tasks_m=np.asarray(world.task_positions_m),
@@ -103,7 +115,35 @@ def replay(spec: RunSpec) -> Replay:
         convergence_round=outcome.log.convergence_round,
         mode=spec.scenario.algorithm.mode,
         round_s=round_s,
+        range_m=spec.scenario.channel_config.range_m if mission else None,
+        **mission,
     )
+
+
+def _mission_frames(mission, n_rounds: int, round_s: float) -> dict:
+    """Per round of a mission: positions, who lives, each task's status (from its events)."""
+    times = [r * round_s for r in range(n_rounds)]
+    plan, events = mission.plan, mission.record.events
+    n_agents = plan.world.n_agents
+    positions = [mission.positions_at(t).copy() for t in times]
+    live, status = [], []
+    for t in times:
+        alive = plan.agent_join_s[:n_agents] <= t
+        state = np.where(plan.task_arrival_s <= t, 1, 0)
+        for when, kind, agent, task, _ in events:
+            if when > t:
+                continue
+            if kind == "agent_failure":
+                alive[agent] = False
+            elif kind == "service_start":
+                state[task] = max(state[task], 2)
+            elif kind == "service_end":
+                state[task] = 3
+            elif kind == "service_lost" and state[task] == 2:
+                state[task] = 1
+        live.append(alive)
+        status.append(state.astype(np.int8))
+    return {"positions": positions, "live": live, "task_status": status}
 
 
 def _filled(seen: dict[int, list[list[int]]], n_rounds: int, n_agents: int) -> list:

@@ -21,6 +21,9 @@ def show(
 ) -> None:
     """Draw one run: agents, tasks, links, each agent's path, and broadcasts per round.
 
+    A mission is drawn as the tracks the agents flew, their crashes, and which tasks
+    were done, unfinished or served twice (the first protocol's run).
+
     Where the scenario sweeps the protocol, every protocol is run on the same world and
     its broadcasts (solid) and digests (dashed) drawn in its colour; the allocation shown
     is the first protocol's. The picture goes to ``--out`` (a file, or a folder to put
@@ -49,6 +52,22 @@ def show(
     protocol, outcome = next(iter(outcomes.items()))
     world, states = outcome.world, outcome.states
     others = ", ".join(f"{k}={v}" for k, v in swept.items() if k != "algorithm.protocol")
+    if outcome.mission is not None:
+        from analysis.allocation import draw_mission
+
+        record = outcome.mission.record
+        draw_mission(
+            outcome.mission,
+            curves,
+            f"{sc.name}, replicate {replicate}{', ' + others if others else ''}: "
+            f"{protocol.upper()}, reward {record.reward.sum():.0f}, "
+            f"{int((record.services >= 2).sum())} served twice",
+            target,
+            resolved.world.area_m,
+            digests,
+        )
+        console.print(f"wrote {target}")
+        return
     draw_allocation(
         world.agent_positions_m,
         world.task_positions_m,

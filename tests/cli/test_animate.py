@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import shutil
 
+import numpy as np
 import pytest
 from PIL import Image
 from typer.testing import CliRunner
@@ -105,3 +106,47 @@ def test_async_runs_are_drawn_in_slices_of_round_s(tmp_path):
     assert result.exit_code == 0, result.output
     with Image.open(out) as gif:
         assert gif.n_frames == len(log.entries)
+
+
+MISSION = """
+name: animate-mission
+seed: 8
+world:
+  area_m: [200, 200]
+  agents: {count: 4, placement: uniform, speed_mps: 6.0}
+  tasks: {count: 5, duration_s: 2.0}
+algorithm: {protocol: ed-cbba, bundle_size: 2, failure_timeout_s: 6.0}
+channel: {range_m: 120}
+mission: {duration_s: 24}
+events:
+  - {at_s: 8, kind: task_arrival, count: 2}
+  - {at_s: 10, kind: agent_failure, agents: [1]}
+"""
+
+
+def test_a_mission_is_replayed_with_its_agents_moving_and_its_tasks_changing(tmp_path):
+    path = tmp_path / "m.yaml"
+    path.write_text(MISSION)
+    run = replay(_spec(path, replicate=0))
+    outcome = simulate(_spec(path, replicate=0))
+    mission = outcome.mission
+    assert len(run.positions) == len(run.paths) == len(outcome.log.entries)
+    for r, positions in enumerate(run.positions):
+        # Live agents are where the mission had them at the round's start.
+        live = run.live[r]
+        expected = mission.positions_at(r * 1.0)[live]
+        assert (positions[live] == expected).all()
+    assert not run.live[-1][1] and run.live[0][1]  # agent 1 crashed at 10 s
+    assert (run.task_status[0][5:] == 0).all() and (run.task_status[9][5:] >= 1).all()
+    done = ~np.isnan(mission.record.completed_s)
+    assert ((run.task_status[-1] == 3) == done).all()
+    out = tmp_path / "m.gif"
+    result = CliRunner().invoke(app, ["animate", str(path), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    with Image.open(out) as gif:
+        assert gif.n_frames == len(run.paths)
+    picture = tmp_path / "m.png"
+    result = CliRunner().invoke(app, ["show", str(path), "--out", str(picture)])
+    assert result.exit_code == 0, result.output
+    with Image.open(picture) as image:
+        assert image.width > 500

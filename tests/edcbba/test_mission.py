@@ -273,9 +273,7 @@ def test_same_seed_same_mission_and_events_drawn_from_their_own_stream():
     data = copy.deepcopy(BASE)
     del data["mission"]
     static = simulate(expand(parse_scenario(yaml.safe_dump(data)))[0])
-    np.testing.assert_array_equal(
-        a.world.agent_positions_m[:6], static.world.agent_positions_m
-    )
+    np.testing.assert_array_equal(a.world.agent_positions_m[:6], static.world.agent_positions_m)
     np.testing.assert_array_equal(a.world.task_positions_m[:10], static.world.task_positions_m)
     arrivals = a.mission.plan.task_arrival_s
     assert np.all(np.diff(arrivals) >= 0) and arrivals[10:].size > 0
