@@ -150,3 +150,13 @@ def test_a_mission_is_replayed_with_its_agents_moving_and_its_tasks_changing(tmp
     assert result.exit_code == 0, result.output
     with Image.open(picture) as image:
         assert image.width > 500
+
+
+def test_a_mission_batch_prints_the_mission_summary(tmp_path):
+    path = tmp_path / "m.yaml"
+    path.write_text(MISSION)
+    result = CliRunner().invoke(app, ["run", str(path), "--out", str(tmp_path / "r")])
+    assert result.exit_code == 0, result.output
+    assert "reward" in result.output and "served" in result.output
+    assert (tmp_path / "r" / "tasks.parquet").is_file()
+    assert (tmp_path / "r" / "events.parquet").is_file()
