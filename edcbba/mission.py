@@ -442,6 +442,7 @@ class Mission:
         self._service_start[i] = start
         self._busy_until[i] = start + self.plan.world.task_durations_s[task]
         self._clock[i] = start
+        self._waypoint(i, start)
         self.record.services[task] += 1
         self.record.events.append((float(start), "service_start", i, task, None))
 
@@ -450,6 +451,7 @@ class Mission:
         record = self.record
         self._serving[i] = -1
         self._clock[i] = t
+        self._waypoint(i, t)  # it has stood here since it arrived
         record.events.append((float(t), "service_end", i, task, None))
         if np.isnan(record.completed_s[task]):
             record.completed_s[task] = t

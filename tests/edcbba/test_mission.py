@@ -299,3 +299,35 @@ def test_mission_results_tables_in_a_folder(tmp_path):
     kinds = set(ev["kind"])
     assert {"task_arrival", "agent_failure", "service_start", "service_end"} <= kinds
     assert (tmp_path / "r" / "tasks.parquet").is_file()
+
+
+def test_positions_predicted_within_a_round_are_the_positions_flown():
+    # The medium asks for positions during a round, before the mission has advanced
+    # there: the prediction from the current paths must be what the agents then fly.
+    spec = expand(scenario(world__tasks__count=14, world__tasks__earliest_s=3.0))[0]
+    predicted = {}
+    mission_of = {}
+
+    def keep(r, team):
+        mission = mission_of.get("m")
+        if mission is not None:
+            predicted[r] = [mission.positions_at(r + f).copy() for f in (0.25, 0.5, 0.999)]
+
+    import edcbba.mission as mission_module
+
+    original = mission_module.Mission.__init__
+
+    def remember(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        mission_of["m"] = self
+
+    mission_module.Mission.__init__ = remember
+    try:
+        out = simulate(spec, on_round=keep)
+    finally:
+        mission_module.Mission.__init__ = original
+    mission = out.mission
+    assert len(predicted) > 100
+    for r, points in predicted.items():
+        for f, point in zip((0.25, 0.5, 0.999), points, strict=True):
+            np.testing.assert_allclose(point, mission.positions_at(r + f), atol=1e-9)
