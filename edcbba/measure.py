@@ -161,7 +161,7 @@ def _measures(spec: RunSpec, outcome: Outcome, held: set[int]) -> dict[str, Any]
     """The measure columns of a completed run, in the schema's order (wall time apart)."""
     log, net, sizes, states = outcome.log, outcome.channel, outcome.sizes, outcome.states
     world = outcome.world
-    score = TimeDiscountedReward(world)
+    score = outcome.score if outcome.score is not None else TimeDiscountedReward(world)
     mission = outcome.mission
     if mission is not None:
         # The agents alive at the end; what they plan from where they are.
@@ -216,6 +216,7 @@ def measure(spec: RunSpec, outcome: Outcome, wall_time_s: float | None = None) -
     """
     run_id = spec.run_id
     mission = outcome.mission
+    score = outcome.score if outcome.score is not None else TimeDiscountedReward(outcome.world)
     assignments = [
         {
             "run_id": run_id,
@@ -223,10 +224,13 @@ def measure(spec: RunSpec, outcome: Outcome, wall_time_s: float | None = None) -
             "order": order,
             "task": int(task),
             "bid": float(state.winning_bids[task]),
+            "start_s": float(start),
         }
         for state in outcome.states
         if mission is None or mission.live[state.index]
-        for order, task in enumerate(state.path)
+        for order, (task, start) in enumerate(
+            zip(state.path, score.planned_starts_s(state.index, state.path), strict=True)
+        )
     ]
     row = spec_columns(spec)
     row.update(_measures(spec, outcome, {a["task"] for a in assignments}))

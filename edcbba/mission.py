@@ -144,9 +144,11 @@ def make_plan(sc: Scenario, world: World, rng: np.random.Generator) -> MissionPl
     agents_m = np.concatenate(agent_pos)
     joins = np.concatenate(join_s)
     failures = _crashes(sc, joins, duration, rng)
+    joined = agents_m.shape[0] - world.n_agents
+    speeds = np.concatenate([world.agent_speeds_mps, np.full(joined, world.agent_speeds_mps[0])])
     full = World(
         agent_positions_m=agents_m,
-        agent_speeds_mps=np.full(agents_m.shape[0], sc.world.agents.speed_mps),
+        agent_speeds_mps=speeds,
         task_positions_m=positions,
         task_values=values,
         task_durations_s=durations,

@@ -162,6 +162,7 @@ class Outcome:
         trace: the frame trace of a traced run, None otherwise.
         mission: mission mode: the mission (`edcbba.mission.Mission`: who lived, what
             was served, the events), None otherwise.
+        score: the score the bundles were built with (it knows the planned starts).
     """
 
     world: World
@@ -172,3 +173,4 @@ class Outcome:
     sizes: MessageSizes
     trace: FrameTrace | None = None
     mission: Any = None
+    score: Any = None

@@ -29,6 +29,16 @@ from pydantic import (
 
 from edcbba.protocols import PROTOCOLS, make_protocol, parse_protocol
 from edcbba.scenario_checks import unread_key_errors
+from edcbba.scenario_hetero import (
+    TypeName,
+    TypeSpec,
+    check_compatibility,
+    check_length,
+    counts_from_types,
+    expand_types,
+    per_entity,
+    windows_nonempty,
+)
 from edcbba.scenario_mission import MAX_GENERATED, EventConfig, MissionConfig
 from edcbba.scenario_mobility import MobilityConfig
 from edcbba.scenario_types import (
@@ -67,19 +77,36 @@ MAX_POINT_POSITIONS = 1_000_000
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,99}")
 
 
+#: One value for every agent or task, or a list with one per agent or task.
+PositiveEach = PositiveFloat | Annotated[list[PositiveFloat], Field(min_length=1)]
+NonNegativeEach = NonNegativeFloat | Annotated[list[NonNegativeFloat], Field(min_length=1)]
+Window = tuple[NonNegativeFloat, NonNegativeFloat]
+
+
 class AgentsConfig(Strict):
     """The robots: how many, where they start, how fast they fly, how they move."""
 
     count: Annotated[int, Field(gt=0, le=MAX_AGENTS, strict=True)] = 10
     placement: Literal["chained", "uniform", "explicit"] = "chained"
     link_range_m: PositiveFloat = 10.0
-    speed_mps: PositiveFloat = 1.0
+    speed_mps: PositiveEach = 1.0
     positions: list[Point] | None = None
     mobility: MobilityConfig = MobilityConfig()
+    types: TypeSpec | None = Field(
+        default=None, description="a name for all, one per agent, or counts per type"
+    )
+    available_s: NonNegativeEach = Field(
+        default=0.0, description="the earliest time each agent can start its first task"
+    )
+
+    _counts = model_validator(mode="before")(counts_from_types)
 
     @model_validator(mode="after")
     def _explicit_positions(self) -> AgentsConfig:
         _check_explicit(self.placement, self.positions, self.count, "world.agents")
+        _check_types("world.agents", self.types, self.count)
+        for key in ("speed_mps", "available_s"):
+            check_length("world.agents", key, getattr(self, key), self.count, "agent")
         if self.mobility.samples is not None:
             covered = {int(row[1]) for row in self.mobility.samples}
             bad = [a for a in covered if not 0 <= a < self.count]
@@ -102,9 +129,15 @@ class TasksConfig(Strict):
 
     count: Annotated[int, Field(gt=0, le=MAX_AGENT_TASKS, strict=True)] = 20
     placement: Literal["uniform", "explicit"] = "uniform"
-    value: PositiveFloat = 100.0
-    duration_s: NonNegativeFloat = 0.0
+    value: PositiveEach = 100.0
+    duration_s: NonNegativeEach = 0.0
     positions: list[Point] | None = None
+    types: TypeSpec | None = Field(
+        default=None, description="a name for all, one per task, or counts per type"
+    )
+    window_s: Window | Annotated[list[Window], Field(min_length=1)] | None = Field(
+        default=None, description="[start, end] of service for all tasks, or one per task"
+    )
     earliest_s: NonNegativeFloat | None = Field(
         default=None, description="mission mode: service may start this long after arrival"
     )
@@ -112,15 +145,34 @@ class TasksConfig(Strict):
         default=None, description="mission mode: service must start this long after arrival"
     )
 
+    _counts = model_validator(mode="before")(counts_from_types)
+
     @model_validator(mode="after")
     def _explicit_positions(self) -> TasksConfig:
         _check_explicit(self.placement, self.positions, self.count, "world.tasks")
+        _check_types("world.tasks", self.types, self.count)
+        for key in ("value", "duration_s", "window_s"):
+            check_length("world.tasks", key, getattr(self, key), self.count, "task")
+        if self.window_s is not None:
+            windows_nonempty("world.tasks", per_entity(self.window_s, self.count, "window_s"))
         if (self.deadline_s or 0.0) < (self.earliest_s or 0.0) and self.deadline_s is not None:
             raise ValueError(
                 f"world.tasks.deadline_s = {self.deadline_s} is before earliest_s = "
                 f"{self.earliest_s}: the window is empty"
             )
         return self
+
+
+def _check_types(where: str, types, count: int) -> None:
+    if isinstance(types, list) and len(types) != count:
+        raise ValueError(
+            f"{where}.types has {len(types)} names but {where}.count is {count}: give one "
+            "name for all, one per entry, or counts per type"
+        )
+    if isinstance(types, dict) and sum(types.values()) != count:
+        raise ValueError(
+            f"{where}.types counts {sum(types.values())} but {where}.count is {count}"
+        )
 
 
 def _check_explicit(placement: str, positions: list[Point] | None, count: int, where: str) -> None:
@@ -143,9 +195,17 @@ class WorldConfig(Strict):
     ] = (100.0, 100.0)
     agents: AgentsConfig = AgentsConfig()
     tasks: TasksConfig = TasksConfig()
+    compatibility: dict[TypeName, list[TypeName]] | None = Field(
+        default=None, description="agent type -> the task types it may serve (default: all)"
+    )
 
     @model_validator(mode="after")
     def _inside_area(self) -> WorldConfig:
+        check_compatibility(
+            self.compatibility,
+            expand_types(self.agents.types, self.agents.count),
+            expand_types(self.tasks.types, self.tasks.count),
+        )
         width, height = self.area_m
         for where, cfg in (("agents", self.agents), ("tasks", self.tasks)):
             for n, (x, y) in enumerate(cfg.positions or []):
@@ -376,6 +436,21 @@ def _check_mission(sc: Scenario) -> None:
     )
     for n, event in enumerate(sc.events):
         where = f"events[{n}]"
+        if event.kind == "agent_join" and isinstance(sc.world.agents.speed_mps, list):
+            raise ValueError(
+                f"{where}: agents that join fly at world.agents.speed_mps, which is a list; "
+                "give one speed for all agents in a mission with joins"
+            )
+        for key in ("value", "duration_s"):
+            if (
+                event.kind in ("task_arrival", "task_arrivals")
+                and getattr(event, key) is None
+                and isinstance(getattr(sc.world.tasks, key), list)
+            ):
+                raise ValueError(
+                    f"{where}.{key}: required, since world.tasks.{key} is a list (one per "
+                    "task of the world)"
+                )
         if event.at_s is not None and event.at_s >= duration:
             raise ValueError(
                 f"{where}.at_s = {event.at_s}: never happens in a mission of "

@@ -48,6 +48,21 @@ SELECTORS: dict[str, tuple[Any, ...]] = {
     "world.tasks.deadline_s": (
         lambda sc: sc.mission is not None, "mission mode", "the mission section"
     ),
+    **{
+        key: (
+            lambda sc: sc.mission is None,
+            "a run without a mission (missions plan from where agents are: use "
+            "world.tasks.earliest_s and deadline_s)",
+            "the mission section",
+        )
+        for key in (
+            "world.agents.types",
+            "world.agents.available_s",
+            "world.tasks.types",
+            "world.tasks.window_s",
+            "world.compatibility",
+        )
+    },
     "world.agents.link_range_m": (
         lambda sc: sc.world.agents.placement == "chained",
         "world.agents.placement chained",

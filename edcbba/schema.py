@@ -153,6 +153,7 @@ TABLE_COLUMNS: dict[str, tuple[Column, ...]] = {
         ("order", "Int64", "position in the agent's final path"),
         ("task", "Int64", "task id"),
         ("bid", "Float64", "the agent's winning bid on the task"),
+        ("start_s", "Float64", "when the agent plans to start the task's service, s"),
     ),
     "worlds": _columns(
         ("run_id", "string", "the run"),

@@ -17,6 +17,7 @@ from edcbba.asyncmode import run_async
 from edcbba.core.mission_score import WindowedReward
 from edcbba.core.score import TimeDiscountedReward
 from edcbba.core.state import TeamState
+from edcbba.core.window_score import TimeWindowReward
 from edcbba.messages import MessageSizes
 from edcbba.mission import Mission, make_plan
 from edcbba.mission_sync import run_mission
@@ -88,7 +89,7 @@ def simulate(
         env=env,
         team=mission.team if mission else TeamState.initial(world.n_agents, world.n_tasks),
         radios=[medium.radio(i) for i in range(world.n_agents)],
-        score=team_score if team_score is not None else TimeDiscountedReward(world),
+        score=team_score if team_score is not None else allocation_score(world),
         protocol=protocol,
         bundle_size=algo.bundle_size,
         round_s=algo.round_s,
@@ -111,8 +112,15 @@ def simulate(
         sizes = MessageSizes.measure(known, world.n_agents, pruning.carries_neighbours)
         graph = mission_graph(mission, channel.range_m)
     return Outcome(
-        world, ctx.team.agents, log, medium.counts(), graph, sizes, observer, mission
+        world, ctx.team.agents, log, medium.counts(), graph, sizes, observer, mission, ctx.score
     )
+
+
+def allocation_score(world):
+    """The score of an allocation run: MIT-ACL's with windows, else the default one."""
+    if world.task_windows_s is not None:
+        return TimeWindowReward(world)
+    return TimeDiscountedReward(world)
 
 
 def mission_graph(mission: Mission, range_m: float) -> nx.Graph:

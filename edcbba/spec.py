@@ -11,7 +11,7 @@ import numpy as np
 
 from edcbba.scenario import Scenario
 
-__all__ = ["STREAMS", "RunSpec", "replicate_streams"]
+__all__ = ["LATER_DEFAULTS", "STREAMS", "RunSpec", "replicate_streams"]
 
 _MOBILITY_PARAMS = (
     "speed_min_mps", "speed_max_mps", "pause_s", "mean_speed_mps", "speed_sigma_mps",
@@ -22,13 +22,19 @@ _MOBILITY_PARAMS = (
 STREAMS = ("agents", "tasks", "channel", "algorithm", "mobility", "events")
 
 #: Keys added after results were stored, with the value that means "as before": left
-#: out of the hash at that value, so stored results keep their ids.
-_LATER_DEFAULTS = (
+#: out of the hash at that value, so stored results keep their ids (and a stored
+#: scenario without them is the same scenario, `edcbba.store`).
+LATER_DEFAULTS = (
     (("mission",), None),
     (("events",), []),
     (("algorithm", "failure_timeout_s"), None),
     (("world", "tasks", "earliest_s"), None),
     (("world", "tasks", "deadline_s"), None),
+    (("world", "agents", "types"), None),
+    (("world", "agents", "available_s"), 0.0),
+    (("world", "tasks", "types"), None),
+    (("world", "tasks", "window_s"), None),
+    (("world", "compatibility"), None),
 )
 
 
@@ -57,7 +63,7 @@ class RunSpec:
         agents = data["world"]["agents"]
         if agents.get("mobility") == {"model": "static", **dict.fromkeys(_MOBILITY_PARAMS)}:
             del agents["mobility"]
-        for path, default in _LATER_DEFAULTS:
+        for path, default in LATER_DEFAULTS:
             *parents, last = path
             node = data
             for part in parents:

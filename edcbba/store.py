@@ -53,7 +53,9 @@ import pandas as pd
 
 from edcbba.run import RunResult, RunSpec
 from edcbba.scenario import Scenario
+from edcbba.scenario_mobility import MobilityConfig
 from edcbba.schema import ERROR_COLUMNS, RUN_DTYPES, TABLE_COLUMNS, table_columns
+from edcbba.spec import LATER_DEFAULTS
 from edcbba.store_check import (
     MISSION_TABLES,
     Chunk,
@@ -194,9 +196,20 @@ def _differences(old: Any, new: Any, prefix: str = "") -> list[str]:
         keys = sorted(set(old) | set(new))
         out: list[str] = []
         for key in keys:
+            if key not in old and _LATER.get(f"{prefix}{key}", _ABSENT) == new[key]:
+                continue  # a key added later, at the value that means "as before"
             out += _differences(old.get(key), new.get(key), f"{prefix}{key}.")
         return out
     return [] if old == new else [prefix.rstrip(".")]
+
+
+_ABSENT = object()
+#: Dotted key -> the value a scenario stored before the key existed meant.
+_LATER = {
+    ".".join(path): default for path, default in LATER_DEFAULTS
+} | {
+    "world.agents.mobility": json.loads(MobilityConfig().model_dump_json()),
+}
 
 
 class ResultsStore:

@@ -6,6 +6,7 @@ import numpy as np
 
 from edcbba.core.score import World
 from edcbba.scenario import AgentsConfig, TasksConfig, WorldConfig
+from edcbba.scenario_hetero import compatibility_mask, expand_types, per_entity
 from netsim.mobility import GaussMarkov, Mobility, RandomWaypoint, Trace
 
 
@@ -64,13 +65,26 @@ def make_world(
     """The instance for one run."""
     agents = agent_positions(cfg.agents, cfg.area_m, agent_rng)
     tasks = task_positions(cfg.tasks, cfg.area_m, task_rng)
+    n_agents, n_tasks = cfg.agents.count, cfg.tasks.count
+    available = per_entity(cfg.agents.available_s, n_agents)
     return World(
         agent_positions_m=agents,
-        agent_speeds_mps=np.full(cfg.agents.count, cfg.agents.speed_mps),
+        agent_speeds_mps=per_entity(cfg.agents.speed_mps, n_agents),
         task_positions_m=tasks,
-        task_values=np.full(cfg.tasks.count, cfg.tasks.value),
-        task_durations_s=np.full(cfg.tasks.count, cfg.tasks.duration_s),
+        task_values=per_entity(cfg.tasks.value, n_tasks),
+        task_durations_s=per_entity(cfg.tasks.duration_s, n_tasks),
         discount_per_s=discount_per_s,
+        agent_available_s=available if available.any() else None,
+        compatible=compatibility_mask(
+            expand_types(cfg.agents.types, n_agents),
+            expand_types(cfg.tasks.types, n_tasks),
+            cfg.compatibility,
+        ),
+        task_windows_s=(
+            None
+            if cfg.tasks.window_s is None
+            else per_entity(cfg.tasks.window_s, n_tasks, "window_s")
+        ),
     )
 
 

@@ -21,6 +21,8 @@ def build_bundle(state: AgentState, score: TimeDiscountedReward, bundle_size: in
     i = state.index
     y, z = state.winning_bids, state.winners
     added = False
+    # A score that plans start times (`edcbba.core.window_score`) records each insertion.
+    inserted = getattr(score, "inserted", None)
     while len(state.bundle) < bundle_size:
         gains, positions = score.marginal_gains(i, state.path)
         beats = (gains > y) | ((gains == y) & (z != NO_WINNER) & (i < z))
@@ -32,6 +34,8 @@ def build_bundle(state: AgentState, score: TimeDiscountedReward, bundle_size: in
             break
         state.bundle.append(j)
         state.path.insert(int(positions[j]), j)
+        if inserted is not None:
+            inserted(i, j)
         y[j] = gains[j]
         z[j] = i
         added = True

@@ -95,6 +95,10 @@ class WindowedReward:
             previous = task
         return starts
 
+    def planned_starts_s(self, agent: int, path: Sequence[int]) -> np.ndarray:
+        """When each task of ``path`` would start, planned from the agent's origin."""
+        return self.start_times_s(agent, path)
+
     def rewards(self, tasks: Sequence[int] | np.ndarray, starts_s: np.ndarray) -> np.ndarray:
         """The discounted reward of each task started at its time (0 past its deadline)."""
         idx = np.asarray(tasks, dtype=np.intp)

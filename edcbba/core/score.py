@@ -30,6 +30,9 @@ class World:
         task_values: (N_t,) reward c_j of each task.
         task_durations_s: (N_t,) time spent at each task.
         discount_per_s: the reward's discount rate (1/s).
+        agent_available_s: (N_a,) the earliest time each agent can start (None: 0).
+        compatible: (N_a, N_t) may agent i serve task j (None: every agent every task).
+        task_windows_s: (N_t, 2) when each task's service may start (None: no windows).
     """
 
     agent_positions_m: np.ndarray
@@ -38,6 +41,9 @@ class World:
     task_values: np.ndarray
     task_durations_s: np.ndarray
     discount_per_s: float
+    agent_available_s: np.ndarray | None = None
+    compatible: np.ndarray | None = None
+    task_windows_s: np.ndarray | None = None
 
     @property
     def n_agents(self) -> int:
@@ -63,12 +69,15 @@ class TimeDiscountedReward:
         self._values = np.asarray(world.task_values, dtype=np.float64)
         self._durations = np.asarray(world.task_durations_s, dtype=np.float64)
         self._discount = float(world.discount_per_s)
+        available = world.agent_available_s
+        self._available = np.zeros(world.n_agents) if available is None else available
+        self._compatible = world.compatible
 
     def arrival_times_s(self, agent: int, path: Sequence[int]) -> np.ndarray:
         """Arrival time at each task of ``path``, in path order."""
         speed = float(self.world.agent_speeds_mps[agent])
         times = np.empty(len(path))
-        clock = 0.0
+        clock = float(self._available[agent])
         previous = None
         for k, task in enumerate(path):
             leg = (
@@ -105,11 +114,25 @@ class TimeDiscountedReward:
             insertion index into ``path`` (the first one on ties). Tasks already on the
             path get gain 0.
         """
+        gains, positions = self._gains(agent, path)
+        if self._compatible is not None:
+            gains = np.where(self._compatible[agent], gains, 0.0)
+        return gains, positions
+
+    def planned_starts_s(self, agent: int, path: Sequence[int]) -> np.ndarray:
+        """When each task of ``path`` would start: its arrival time."""
+        return self.arrival_times_s(agent, path)
+
+    def _gains(self, agent: int, path: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
         speed = float(self.world.agent_speeds_mps[agent])
         lam = self._discount
         n = len(path)
+        start = float(self._available[agent])
         if n == 0:
-            gains = self._values * np.exp(-lam * self._agent_task_m[agent] / speed)
+            if start == 0.0:  # the expression of the paper's runs, bit for bit
+                gains = self._values * np.exp(-lam * self._agent_task_m[agent] / speed)
+            else:
+                gains = self._values * np.exp(-lam * (start + self._agent_task_m[agent] / speed))
             return gains, np.zeros(gains.shape[0], dtype=np.int64)
 
         path_idx = np.asarray(path, dtype=np.intp)
@@ -124,7 +147,7 @@ class TimeDiscountedReward:
         from_stop_m[0] = self._agent_task_m[agent]
         from_stop_m[1:] = self._task_task_m[path_idx]
         depart_s = np.empty(n + 1)
-        depart_s[0] = 0.0
+        depart_s[0] = start
         depart_s[1:] = times + self._durations[path_idx]
         gains = self._values * np.exp(-lam * (depart_s[:, None] + from_stop_m / speed))
         old_leg_m = from_stop_m[np.arange(n), path_idx]

@@ -61,7 +61,7 @@ def test_run_writes_every_table(small_runs):
         assert column in runs.columns
     assert runs["run_id"].is_unique
     assignments = pd.read_parquet(out / "assignments.parquet")
-    assert list(assignments.columns) == ["run_id", "agent", "order", "task", "bid"]
+    assert list(assignments.columns) == ["run_id", "agent", "order", "task", "bid", "start_s"]
     assert set(assignments["run_id"]) <= set(runs["run_id"])
     worlds = pd.read_parquet(out / "worlds.parquet")
     assert set(worlds["kind"]) == {"agent", "task"}

@@ -241,3 +241,32 @@ def crash_damage_resume(batch, reference, monkeypatch, size, crash_after, damage
         again, moved_again = resume(folder, batch)
         assert moved_again == []
         assert_same_tables(again, reference)
+
+
+def test_a_folder_stored_before_later_keys_existed_is_the_same_scenario(tmp_path):
+    import json
+
+    from edcbba.store import StoreConflict
+
+    sc = parse_scenario("name: later\nworld: {agents: {count: 3}, tasks: {count: 4}}\n")
+    store = ResultsStore(tmp_path / "r", sc, "name: later\n")
+    store.open()
+    manifest = tmp_path / "r" / "manifest.json"
+    data = json.loads(manifest.read_text())
+    resolved = data["resolved_scenario"]
+    # What a scenario stored before missions, mobility and heterogeneous teams held.
+    for key in ("mission", "events"):
+        del resolved[key]
+    del resolved["algorithm"]["failure_timeout_s"]
+    del resolved["world"]["compatibility"]
+    for key in ("mobility", "types", "available_s"):
+        del resolved["world"]["agents"][key]
+    for key in ("types", "window_s", "earliest_s", "deadline_s"):
+        del resolved["world"]["tasks"][key]
+    manifest.write_text(json.dumps(data))
+    ResultsStore(tmp_path / "r", sc, "name: later\n").check()
+    # A key that differs still does.
+    resolved["world"]["agents"]["speed_mps"] = 2.0
+    manifest.write_text(json.dumps(data))
+    with pytest.raises(StoreConflict, match="world.agents.speed_mps"):
+        ResultsStore(tmp_path / "r", sc, "name: later\n").check()

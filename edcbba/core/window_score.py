@@ -1,0 +1,121 @@
+"""The score with time windows, as MIT-ACL's CBBA defines it (and its Python port).
+
+Task j has a window ``[w_j, e_j]`` in which its service must start, a duration ``d_j``
+and a value ``c_j``; agent i has a speed ``v_i``, a start position and an availability
+``a_i``. Each task on an agent's path has a planned start time, fixed when the task was
+inserted. Inserting task j after stop q (the agent's start, or the q-th task of the
+path) of a path whose next task is k (planned start ``t_k``):
+
+    min_start = max(w_j, a_i + |x_i - x_j| / v_i)                  (q = 0)
+              = max(w_j, t_prev + d_prev + |x_prev - x_j| / v_i)    (q > 0)
+    max_start = min(e_j, t_k - d_j - |x_j - x_k| / v_i)             (e_j if j goes last)
+
+The position is feasible if ``min_start <= max_start`` (the later tasks keep their
+planned starts: a start is a promise), and there the bid is the task's own reward
+``c_j exp(-discount (min_start - w_j))``. The agent bids its best feasible position's
+reward (the first position on ties), nothing where none is feasible or where it may not
+serve the task, and the task is planned at that position's ``min_start``.
+
+The planned starts stay as they were when a task leaves the path (MIT-ACL keeps them
+too); `inserted` records a new one. Without windows the project's default score
+(`edcbba.core.score`) is used instead.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from edcbba.core.score import World
+
+__all__ = ["TimeWindowReward"]
+
+
+class TimeWindowReward:
+    """MIT-ACL's windowed score for a world with ``task_windows_s``."""
+
+    def __init__(self, world: World) -> None:
+        assert world.task_windows_s is not None
+        self.world = world
+        tasks = world.task_positions_m
+        self._agent_task_m = np.linalg.norm(
+            world.agent_positions_m[:, None, :] - tasks[None, :, :], axis=-1
+        )
+        self._task_task_m = np.linalg.norm(tasks[:, None, :] - tasks[None, :, :], axis=-1)
+        self._values = np.asarray(world.task_values, dtype=np.float64)
+        self._durations = np.asarray(world.task_durations_s, dtype=np.float64)
+        self._open = world.task_windows_s[:, 0].astype(np.float64)
+        self._close = world.task_windows_s[:, 1].astype(np.float64)
+        self._discount = float(world.discount_per_s)
+        available = world.agent_available_s
+        self._available = np.zeros(world.n_agents) if available is None else available
+        self._compatible = world.compatible
+        # Planned start of each task on each agent's path, and the last bids' starts.
+        self._planned: list[dict[int, float]] = [{} for _ in range(world.n_agents)]
+        self._last_start = np.zeros((world.n_agents, world.n_tasks))
+
+    def planned_starts_s(self, agent: int, path: Sequence[int]) -> np.ndarray:
+        """The planned start of each task of ``path``."""
+        planned = self._planned[agent]
+        return np.array([planned[task] for task in path], dtype=np.float64)
+
+    def reward(self, task: int, start_s: float) -> float:
+        """The reward of starting ``task`` at ``start_s``."""
+        return float(self._values[task] * np.exp(-self._discount * (start_s - self._open[task])))
+
+    def path_score(self, agent: int, path: Sequence[int]) -> float:
+        """The sum of the path's rewards at their planned starts."""
+        return float(sum(self.reward(t, s) for t, s in zip(path, self.planned_starts_s(agent, path),
+                                                           strict=True)))  # fmt: skip
+
+    def path_length_m(self, agent: int, path: Sequence[int]) -> float:
+        """Distance travelled from the start through every task of ``path``."""
+        if not path:
+            return 0.0
+        legs = [self._agent_task_m[agent, path[0]]]
+        legs.extend(self._task_task_m[a, b] for a, b in zip(path[:-1], path[1:], strict=True))
+        return float(sum(legs))
+
+    def inserted(self, agent: int, task: int) -> None:
+        """``task`` joined the agent's path where its last bid put it: record its start."""
+        self._planned[agent][task] = float(self._last_start[agent, task])
+
+    def marginal_gains(self, agent: int, path: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+        """Bid of ``agent`` on every task given its path, and where it would go.
+
+        Returns:
+            ``(gains, positions)``: the best feasible position's reward (0 where none is
+            feasible, for tasks on the path and tasks it may not serve) and that position.
+        """
+        speed = float(self.world.agent_speeds_mps[agent])
+        n = len(path)
+        starts = self.planned_starts_s(agent, path) if n else np.zeros(0)
+        n_tasks = self._values.shape[0]
+        best = np.zeros(n_tasks)
+        where = np.zeros(n_tasks, dtype=np.int64)
+        best_start = np.zeros(n_tasks)
+        for q in range(n + 1):
+            if q == 0:
+                ready = self._available[agent] + self._agent_task_m[agent] / speed
+            else:
+                prev = path[q - 1]
+                ready = starts[q - 1] + self._durations[prev] + self._task_task_m[prev] / speed
+            min_start = np.maximum(self._open, ready)
+            if q < n:
+                nxt = path[q]
+                latest = starts[q] - self._durations - self._task_task_m[:, nxt] / speed
+                max_start = np.minimum(self._close, latest)
+            else:
+                max_start = self._close
+            score = self._values * np.exp(-self._discount * (min_start - self._open))
+            better = (min_start <= max_start) & (score > best)
+            best = np.where(better, score, best)
+            where = np.where(better, q, where)
+            best_start = np.where(better, min_start, best_start)
+        if n:
+            best[list(path)] = 0.0
+        if self._compatible is not None:
+            best = np.where(self._compatible[agent], best, 0.0)
+        self._last_start[agent] = best_start
+        return best, where
