@@ -100,3 +100,68 @@ def test_unavailable_tasks_and_closed_windows_get_no_bid():
     score.set_origin(0, data[0][2], data[4][2] + 1.0)
     gains, _ = score.marginal_gains(0, [])
     assert gains[2] == 0.0
+
+
+def test_the_default_score_honours_availability_and_compatibility():
+    rng = np.random.default_rng(7)
+    base = World(rng.uniform(0, 100, (3, 2)), np.array([1.0, 2.0, 3.0]),
+                 rng.uniform(0, 100, (6, 2)), np.full(6, 100.0), np.zeros(6), 0.02)  # fmt: skip
+    plain = TimeDiscountedReward(base)
+    compatible = np.ones((3, 6), dtype=bool)
+    compatible[1, [0, 3]] = False
+    import dataclasses
+
+    later = dataclasses.replace(base, agent_available_s=np.array([0.0, 5.0, 0.0]),
+                                compatible=compatible)  # fmt: skip
+    shifted = TimeDiscountedReward(later)
+    # Availability delays every arrival by the same 5 s, so every bid by exp(-0.02 * 5).
+    a, _ = plain.marginal_gains(1, [2])
+    b, _ = shifted.marginal_gains(1, [2])
+    keep = compatible[1] & (a > 0)
+    np.testing.assert_allclose(b[keep], a[keep] * np.exp(-0.02 * 5.0), rtol=1e-12)
+    assert b[0] == 0.0 and b[3] == 0.0  # it may not serve them
+    np.testing.assert_allclose(shifted.planned_starts_s(1, [2, 4]),
+                               plain.arrival_times_s(1, [2, 4]) + 5.0)  # fmt: skip
+    # Agent 0, available at 0 and compatible with all, bids exactly as before.
+    np.testing.assert_array_equal(
+        shifted.marginal_gains(0, [1])[0], plain.marginal_gains(0, [1])[0]
+    )
+
+
+def test_the_windowed_score_inserts_in_a_gap_and_keeps_later_starts():
+    from edcbba.core.window_score import TimeWindowReward
+
+    world = World(
+        agent_positions_m=np.array([[0.0, 0.0]]),
+        agent_speeds_mps=np.array([1.0]),
+        task_positions_m=np.array([[10.0, 0.0], [20.0, 0.0], [15.0, 0.0]]),
+        task_values=np.array([100.0, 100.0, 100.0]),
+        task_durations_s=np.array([2.0, 2.0, 2.0]),
+        discount_per_s=0.1,
+        task_windows_s=np.array([[0.0, 100.0], [50.0, 60.0], [0.0, 100.0]]),
+    )
+    score = TimeWindowReward(world)
+    gains, where = score.marginal_gains(0, [])
+    assert gains[0] == pytest.approx(100 * math.exp(-0.1 * 10))  # starts at 10
+    assert gains[1] == pytest.approx(100.0)  # arrives at 20, waits for its window at 50
+    # Task 1 planned at 50; task 2 fits between: leave at 0, start at 15, done at 17,
+    # 5 m to task 1 by 22 <= 50: its own reward only, task 1 keeps its start.
+    score.marginal_gains(0, [])
+    score.inserted(0, 1)
+    gains, where = score.marginal_gains(0, [1])
+    assert gains[2] == pytest.approx(100 * math.exp(-0.1 * 15)) and where[2] == 0
+    score.inserted(0, 2)
+    np.testing.assert_allclose(score.planned_starts_s(0, [2, 1]), [15.0, 50.0])
+    # A task far away would make task 1 late if done first: it can only go after it.
+    import dataclasses
+
+    far = dataclasses.replace(
+        world,
+        task_positions_m=np.array([[10.0, 0.0], [20.0, 0.0], [60.0, 0.0]]),
+    )
+    score = TimeWindowReward(far)
+    score.marginal_gains(0, [])
+    score.inserted(0, 1)
+    gains, where = score.marginal_gains(0, [1])
+    # First: ready at 60 + 2 + 40 m back = 102 > 50. After task 1: 52 + 40 = 92.
+    assert where[2] == 1 and gains[2] == pytest.approx(100 * math.exp(-0.1 * 92))
