@@ -5,6 +5,7 @@ The columns are those of `edcbba.schema`, in its order; a test holds the two tog
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -63,9 +64,17 @@ def spec_columns(spec: RunSpec) -> dict[str, Any]:
         "reception": channel.reception,
         "mac": channel.mac.kind,
     }
-    # The swept values as the schema resolved them (a YAML 0 for a float key is 0.0).
-    row.update({key: _resolved(sc, key) for key, _ in spec.swept})
+    # The swept values as the schema resolved them (a YAML 0 for a float key is 0.0);
+    # a list or a mapping (types per agent, counts per type) as its JSON text, so that
+    # runs group and pair by it.
+    row.update({key: _cell(_resolved(sc, key)) for key, _ in spec.swept})
     return row
+
+
+def _cell(value: Any) -> Any:
+    if isinstance(value, dict | list | tuple):
+        return json.dumps(value, separators=(", ", ": "))
+    return value
 
 
 def _resolved(scenario: Scenario, dotted: str) -> Any:

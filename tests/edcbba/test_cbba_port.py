@@ -68,7 +68,7 @@ def test_the_same_paths_starts_and_score_as_the_port(case):
     assert total == pytest.approx(port["total_score"], rel=1e-9)
 
 
-@pytest.mark.parametrize("case", CASES[:4], ids=[f"seed{c['instance']['seed']}" for c in CASES[:4]])
+@pytest.mark.parametrize("case", CASES, ids=[f"seed{c['instance']['seed']}" for c in CASES])
 def test_every_path_respects_compatibility_windows_and_availability(case):
     inst = case["instance"]
     out = run(inst)
