@@ -24,6 +24,7 @@ __all__ = [
     "TypeSpec",
     "counts_from_types",
     "expand_types",
+    "ordered_types",
     "per_entity",
     "check_length",
     "compatibility_mask",
@@ -48,6 +49,20 @@ def counts_from_types(data: Any) -> Any:
         if all(isinstance(v, int) and not isinstance(v, bool) for v in values):
             data = {**data, "count": sum(values)}
     return data
+
+
+def ordered_types(dumped: dict) -> dict:
+    """A dumped scenario whose counts per type are ``[name, count]`` pairs, in order.
+
+    The order of counts per type gives the ids (``{quad: 3, car: 2}``: agents 0-2 are
+    quads), which a mapping's comparison and a sorted hash would ignore.
+    """
+    world = dumped.get("world") or {}
+    for section in ("agents", "tasks"):
+        node = world.get(section) or {}
+        if isinstance(node.get("types"), dict):
+            node["types"] = [[name, n] for name, n in node["types"].items()]
+    return dumped
 
 
 def expand_types(types: str | list[str] | dict[str, int] | None, count: int) -> list[str] | None:

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from edcbba.scenario import Scenario
+from edcbba.scenario_hetero import ordered_types
 
 __all__ = ["LATER_DEFAULTS", "STREAMS", "RunSpec", "replicate_streams"]
 
@@ -70,7 +71,7 @@ class RunSpec:
                 node = node[part]
             if node.get(last, default) == default:
                 node.pop(last, None)
-        text = json.dumps({"run": data, "replicate": self.replicate}, sort_keys=True)
+        text = json.dumps({"run": ordered_types(data), "replicate": self.replicate}, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

@@ -53,6 +53,7 @@ import pandas as pd
 
 from edcbba.run import RunResult, RunSpec
 from edcbba.scenario import Scenario
+from edcbba.scenario_hetero import ordered_types
 from edcbba.scenario_mobility import MobilityConfig
 from edcbba.schema import ERROR_COLUMNS, RUN_DTYPES, TABLE_COLUMNS, table_columns
 from edcbba.spec import LATER_DEFAULTS
@@ -188,7 +189,7 @@ def tables(
 
 
 def _canonical(scenario: Scenario) -> dict[str, Any]:
-    return json.loads(scenario.model_dump_json())
+    return ordered_types(json.loads(scenario.model_dump_json()))
 
 
 def _differences(old: Any, new: Any, prefix: str = "") -> list[str]:
