@@ -77,7 +77,25 @@ def simulate(
     if trace is True:
         observer = run_trace(world.n_agents)
     start_m = world.agent_positions_m if mission is None else mission.positions_at(0.0)
-    medium = Medium(env, channel, start_m, streams["channel"], observer, mobility=mobility)
+    if channel.backend == "ns3":
+        if observer is not None:
+            raise ValueError("a traced run (--trace, show, animate) needs channel.backend netsim")
+        from netsim.ns3 import Ns3Medium
+
+        medium = Ns3Medium(env, channel, start_m, streams["channel"], mobility=mobility,
+                           reactive=algo.mode == "async")  # fmt: skip
+    else:
+        medium = Medium(env, channel, start_m, streams["channel"], observer, mobility=mobility)
+    try:
+        return _drive(algo, channel, world, mission, team_score, env, medium, observer, on_round)
+    finally:
+        close = getattr(medium, "close", None)
+        if close is not None:
+            close()
+
+
+def _drive(algo, channel, world, mission, team_score, env, medium, observer, on_round):
+    """Build the team and its context on the medium, run the driver, gather the outcome."""
     protocol = make_protocol(algo.protocol, algo.params)
     # Full messages are sized with the neighbour bitmap whenever the protocol prunes
     # relays in sync mode, in either mode, so that both modes report the same size.

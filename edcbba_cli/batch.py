@@ -27,7 +27,7 @@ from edcbba.scenario import ScenarioError, load_scenario
 from edcbba.store import ResultsStore, StoreConflict
 from edcbba_cli.interrupts import Interrupts
 from edcbba_cli.output import console, errors, fail
-from edcbba_cli.preflight import check_out_folder, check_scheduler, describe
+from edcbba_cli.preflight import check_ns3_backend, check_out_folder, check_scheduler, describe
 from edcbba_cli.summary import summary_table
 
 if TYPE_CHECKING:
@@ -90,6 +90,7 @@ def _batch(
         fail(str(exc))
     if workers < 0:
         fail(f"--workers = {workers}: must be 0 (one per core) or a positive count")
+    check_ns3_backend(specs)
     n_workers = workers or default_workers()
     out_dir = out if out is not None else Path("results") / sc.name
     check_out_folder(out_dir)

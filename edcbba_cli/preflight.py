@@ -61,3 +61,15 @@ def check_scheduler(scheduler: str | None) -> None:
         fail(f"--scheduler = {scheduler!r}: {exc}")
     except OSError as exc:
         fail(f"--scheduler = {scheduler!r}: {exc}; is the scheduler running?")
+
+
+def check_ns3_backend(specs) -> None:
+    """If a run uses ``channel.backend: ns3``, its bridge is built now, or exit 2 naming apt."""
+    if not any(spec.scenario.channel_config.backend == "ns3" for spec in specs):
+        return
+    from netsim.ns3 import Ns3Unavailable, bridge_binary
+
+    try:
+        bridge_binary()
+    except Ns3Unavailable as exc:
+        fail(str(exc))

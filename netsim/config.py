@@ -154,6 +154,10 @@ class MacConfig:
         difs_s: 802.11 DIFS = SIFS + 2 slots (34 us).
         cw_min: 802.11 minimum contention window (15): backoff is drawn from
             ``0..cw_min`` slots. Broadcast never doubles it.
+        post_backoff: 802.11 DCF: keep a backoff counting down while idle, drawn at
+            the start and after each own frame, as ns-3's Txop does (`netsim.mac.
+            DcfPostBackoff`); a frame that finds it spent and the medium idle for a
+            DIFS goes at once. False (the default): every frame draws its backoff.
         backoff_unit_s: 802.15.4 aUnitBackoffPeriod (20 symbols = 320 us), > 0.
         min_be: 802.15.4 macMinBE (3).
         max_be: 802.15.4 macMaxBE (5), >= min_be.
@@ -190,6 +194,7 @@ class MacConfig:
     lifs_s: float = 0.0
     max_sifs_frame_bytes: int = 18
     cca_samples: str = "window"
+    post_backoff: bool = False
 
     def __post_init__(self) -> None:
         check_choice("kind", self.kind, MAC_KINDS, "MAC")
@@ -197,6 +202,7 @@ class MacConfig:
         check_range("slot_s", self.slot_s, 0.0, math.inf, low_open=True, high_open=True)
         check_range("difs_s", self.difs_s, 0.0, math.inf, high_open=True)
         check_int("cw_min", self.cw_min, 0, 1 << 20)
+        check_bool("post_backoff", self.post_backoff)
         check_range(
             "backoff_unit_s", self.backoff_unit_s, 0.0, math.inf, low_open=True, high_open=True
         )
@@ -402,6 +408,8 @@ class ChannelConfig:
             message waits its turn, as ns-3's MAC queues do).
         mac: Medium access.
         phy: Power, path loss, noise, thresholds, shadowing and fading (``sinr`` only).
+        backend: ``"netsim"`` (this package's models, the default) or ``"ns3"`` (ns-3
+            3.37's 802.11a carries the frames; `netsim.ns3`).
     """
 
     range_m: float = 10.0
@@ -420,6 +428,7 @@ class ChannelConfig:
     queue: str = "replace"
     mac: MacConfig = field(default_factory=MacConfig)
     phy: PhyConfig = field(default_factory=PhyConfig)
+    backend: str = "netsim"
 
     def __post_init__(self) -> None:
         check_range("range_m", self.range_m, 0.0, math.inf, low_open=True)
@@ -457,6 +466,7 @@ class ChannelConfig:
         check_choice("reception", self.reception, RECEPTION_MODELS, "reception model")
         check_bool("half_duplex", self.half_duplex)
         check_choice("queue", self.queue, ("replace", "fifo"), "queue")
+        check_choice("backend", self.backend, ("netsim", "ns3"), "backend")
         if not isinstance(self.mac, MacConfig):
             raise ChannelConfigError(f"mac={self.mac!r} must be a MacConfig")
         if not isinstance(self.phy, PhyConfig):
@@ -474,6 +484,10 @@ class ChannelConfig:
                 f"preamble_s={self.preamble_s!r} must be >= 4e-06 with phy.mode={mode.name!r} "
                 "(the OFDM SIGNAL field ends the preamble)"
             )
+        if self.backend == "ns3":
+            from netsim.ns3 import check_ns3  # the ns-3 backend's own rules
+
+            check_ns3(self)
 
     @property
     def effective_interference_range_m(self) -> float:

@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 
     from netsim.config import MacConfig
 
-__all__ = ["MACS", "MAC_KINDS", "Csma802154", "Dcf", "Jitter", "Mac", "NoMac"]
+__all__ = ["MACS", "MAC_KINDS", "Csma802154", "Dcf", "DcfPostBackoff", "Jitter", "Mac", "NoMac"]
 
 
 class Mac:
@@ -193,6 +193,57 @@ class Dcf(Mac):
             start = self.env.now + self.config.difs_s
             for b in np.flatnonzero(resume).tolist():
                 self._count(b, start)
+
+
+class DcfPostBackoff(Dcf):
+    """802.11 DCF with the post-backoff of ns-3's Txop (IEEE 802.11-2016 10.3.4.3).
+
+    Each node holds a backoff that counts down whenever its medium is idle, with or
+    without a frame to send: one drawn at the start, and a new one when its own frame
+    leaves the air. A frame that arrives with the backoff already spent goes out a
+    DIFS after the medium turned idle, at once if it has been idle that long; so nodes
+    whose traffic starts at the same instant after an idle period transmit together,
+    as they do in ns-3. A frame that arrives while the medium is busy and no backoff is
+    pending draws one.
+    """
+
+    def __init__(self, env, config, rngs, start, give_up) -> None:
+        super().__init__(env, config, rngs, start, give_up)
+        n = len(rngs)
+        self._has_frame = np.zeros(n, dtype=bool)
+        for node in range(n):
+            self._backoff_left[node] = self._draw(node)
+            self._count(node, config.difs_s)
+
+    def _draw(self, node: int) -> int:
+        return int(self._rngs[node].integers(0, self.config.cw_min + 1))
+
+    def _access(self, node: int, first_frame: bool) -> None:
+        self._has_frame[node] = True
+        if self._counting[node] or self._waiting[node]:
+            return  # the pending backoff sends it when it ends
+        if self.n_sensed[node] == 0:
+            self._count(node, max(self.env.now, self.idle_since[node] + self.config.difs_s))
+        else:
+            self._backoff_left[node] = self._draw(node)
+            self._waiting[node] = True
+
+    def _done(self, node: int, gen: int) -> None:
+        if self._gen[node] != gen:
+            return
+        self._counting[node] = False
+        self._backoff_left[node] = 0
+        if self._has_frame[node]:
+            self._has_frame[node] = False
+            self._start(node)
+
+    def frame_ended(self, node: int, frame_bytes: int) -> None:
+        """The node's frame left the air: draw the post-backoff and count it when idle."""
+        self._backoff_left[node] = self._draw(node)
+        if self.n_sensed[node] == 0:
+            self._count(node, self.env.now + self.config.difs_s)
+        else:
+            self._waiting[node] = True
 
 
 class Csma802154(Mac):

@@ -19,7 +19,7 @@ _GILBERT_ELLIOTT = ("p_good_to_bad", "p_bad_to_good", "mean_burst")
 _GILBERT_ELLIOTT_TIME = ("mean_good_s", "mean_bad_s", "mean_burst_s")
 _EITHER_GILBERT_ELLIOTT = ("loss_good", "loss_bad", "mean_loss")
 _GILBERT_ELLIOTT_MODELS = ("gilbert_elliott", "gilbert_elliott_time")
-_DCF = ("slot_s", "difs_s", "cw_min")
+_DCF = ("slot_s", "difs_s", "cw_min", "post_backoff")
 _CSMA_802154 = (
     "backoff_unit_s", "min_be", "max_be", "max_backoffs", "cca_s", "turnaround_s",
     "sifs_s", "lifs_s", "max_sifs_frame_bytes", "cca_samples",
@@ -39,6 +39,7 @@ class _Selected:
         self.mac = _section_value(mapping, base, "mac", "kind", "none")
         self.detection_range_m = mapping.get("detection_range_m", base.get("detection_range_m"))
         self.error_model = _section_value(mapping, base, "phy", "error_model", "threshold")
+        self.backend = mapping.get("backend", "netsim")
 
 
 def _section_value(
@@ -84,8 +85,9 @@ _READERS: dict[str, tuple[Callable[[_Selected], bool], str]] = {
         for key in _CSMA_802154
     },
     "queue": (
-        lambda s: s.reception != "ideal" or s.mac != "none",
-        "a contention level (reception unit_disk or sinr, or a MAC)",
+        lambda s: (s.reception != "ideal" or s.mac != "none") and s.backend != "ns3",
+        "a contention level (reception unit_disk or sinr, or a MAC) of backend netsim "
+        "(ns-3 queues every message)",
     ),
     "half_duplex": (
         lambda s: s.reception in ("unit_disk", "sinr"),

@@ -21,7 +21,7 @@ import numpy as np
 import simpy
 from simpy.core import URGENT
 
-from netsim.mac import MACS
+from netsim.mac import MACS, DcfPostBackoff
 from netsim.radio import check_size, make_deliveries
 from netsim.reception import Frame
 
@@ -181,7 +181,9 @@ class ContentionTransmitter:
         self._meter = meter
         self._deliver = deliver
         self._observer = observer
-        self._mac = MACS[config.mac.kind](
+        kind = config.mac.kind
+        mac_class = DcfPostBackoff if kind == "csma" and config.mac.post_backoff else MACS[kind]
+        self._mac = mac_class(
             env, config.mac, mac_rngs, self._start_frame, self._give_up
         )
         self._queues = [_Queue() for _ in range(n)]

@@ -1,0 +1,437 @@
+"""ns-3 as a channel backend: the same radios over ns-3 3.37's Wi-Fi, one key to switch.
+
+`Ns3Medium` implements `netsim.interface.Channel`. Each radio's messages go to a small
+C++ program (``netsim/ns3_bridge.cc``) built against Debian's ns-3 (``apt-get install
+libns3-dev libns3.37 g++``) on first use, into a cache folder (``NETSIM_NS3_CACHE``,
+default ``~/.cache/netsim``), named by a hash of its source. It speaks a line protocol
+over pipes (the source's header documents it): node positions, frames to send (time,
+sender, bytes, id), and back every data frame's start, every reception and every PHY
+drop with its time and ns-3's reason.
+
+Time: SimPy owns it. A bridge process lets every SimPy process of the current instant
+run (so every frame sent now is handed over), then asks ns-3 to advance to the next
+SimPy event. In a reactive run (async mode: an agent may act on a reception at once)
+ns-3 stops at the first delivery instant, which SimPy then processes before ns-3 goes
+on, so no message is delivered out of order and no frame is sent into ns-3's past. A
+sync run needs no early stop: its agents act only at round starts, which are SimPy
+events. Positions are pushed before every frame that is handed over.
+
+What is not ns-3's comes from a netsim medium built on the same configuration and
+positions, which never carries a frame: the link graph, the neighbours, the airtime
+formula and the topology-change count.
+
+Counters: ``frames``, ``bytes_sent`` (MPDU bytes) and ``airtime_s`` from ns-3's data
+frames; ``receptions`` from its MAC deliveries; drops by ns-3's PHY reason
+(`REASONS`); a receiver that ns-3 reports nothing for (a signal below the
+sensitivity, which YANS does not deliver at all, or a frame the post-reception loss
+model dropped after decoding) is counted in ``drops_range`` or, with Bernoulli loss,
+in ``drops_loss``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+import simpy
+
+from netsim._checks import ChannelConfigError
+from netsim.config import ChannelConfig
+from netsim.medium import Medium
+from netsim.mobility import Mobility
+from netsim.radio import Delivery, Radio, check_size
+
+__all__ = ["INSTALL", "REASONS", "Ns3Medium", "Ns3Unavailable", "bridge_binary", "check_ns3"]
+
+#: What to install when ns-3 or a compiler is missing.
+INSTALL = "apt-get install libns3-dev libns3.37 g++"
+SOURCE = Path(__file__).with_name("ns3_bridge.cc")
+LIBS = (
+    "-lns3-wifi -lns3-mobility -lns3-propagation -lns3-network -lns3-core -lns3-energy "
+    "-lns3-spectrum -lns3-antenna"
+).split()
+
+#: ns-3's PHY drop reason -> the counter it is added to.
+REASONS = {
+    "TXING": "drops_half_duplex",
+    "RXING": "drops_collision",
+    "BUSY_DECODING_PREAMBLE": "drops_collision",
+    "PREAMBLE_DETECTION_PACKET_SWITCH": "drops_collision",
+    "FRAME_CAPTURE_PACKET_SWITCH": "drops_collision",
+    "PREAMBLE_DETECT_FAILURE": "drops_sensitivity",
+    "L_SIG_FAILURE": "drops_sinr",
+    "SIG_A_FAILURE": "drops_sinr",
+    "SIG_B_FAILURE": "drops_sinr",
+    "RECEPTION_ABORTED_BY_TX": "drops_half_duplex",
+}
+#: OFDM rates ns-3's 802.11a supports, in Mb/s.
+RATES = (6, 9, 12, 18, 24, 36, 48, 54)
+
+
+class Ns3Unavailable(RuntimeError):
+    """ns-3 or a C++ compiler is missing; the message names the apt command."""
+
+
+def _cache_dir() -> Path:
+    base = os.environ.get("NETSIM_NS3_CACHE")
+    return Path(base) if base else Path.home() / ".cache" / "netsim"
+
+
+def bridge_binary() -> Path:
+    """The bridge program, compiled now if this source has not been (atomic rename).
+
+    Raises:
+        Ns3Unavailable: no compiler or no ns-3 headers, or the build failed.
+    """
+    digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:16]
+    target = _cache_dir() / f"ns3-bridge-{digest}"
+    if target.is_file() and os.access(target, os.X_OK):
+        return target
+    compiler = os.environ.get("CXX", "g++")
+    if shutil.which(compiler) is None:
+        raise Ns3Unavailable(f"channel.backend ns3 needs a C++ compiler ({compiler}); {INSTALL}")
+    if not Path("/usr/include/ns3/wifi-module.h").is_file():
+        raise Ns3Unavailable(
+            f"channel.backend ns3 needs ns-3 3.37 (no /usr/include/ns3); {INSTALL}"
+        )
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=target.name + ".", dir=target.parent)
+    os.close(fd)
+    try:
+        build = subprocess.run(
+            [compiler, "-std=c++17", "-O2", "-o", tmp, str(SOURCE), *LIBS],
+            capture_output=True, text=True, check=False,
+        )  # fmt: skip
+        if build.returncode != 0:
+            first = (build.stderr.strip().splitlines() or ["no output"])[0]
+            raise Ns3Unavailable(f"building the ns-3 bridge failed ({first[:200]}); {INSTALL}")
+        os.chmod(tmp, 0o755)
+        os.replace(tmp, target)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return target
+
+
+def check_ns3(config: ChannelConfig) -> None:
+    """Refuse a configuration the ns-3 backend cannot express, naming the key.
+
+    The backend runs ns-3's 802.11a ad hoc broadcast: DCF, the YANS channel with
+    log-distance path loss, an OFDM rate, preamble detection or none, and the
+    ``table``, ``nist`` or ``yans`` error model; loss ``none`` or ``bernoulli``.
+    """
+    phy, mac = config.phy, config.mac
+
+    def refuse(key: str, value, allowed: str) -> None:
+        raise ChannelConfigError(
+            f"channel.{key} = {value!r}: the ns-3 backend cannot express it; allowed: {allowed}"
+        )
+
+    if config.reception != "sinr":
+        refuse("reception", config.reception, "sinr (ns-3's PHY; start from preset wifi-6mbps)")
+    if mac.kind != "csma":
+        refuse("mac.kind", mac.kind, "csma (ns-3's 802.11 DCF)")
+    fixed = (
+        ("mac.slot_s", mac.slot_s, 9e-6),
+        ("mac.difs_s", mac.difs_s, 34e-6),
+        ("mac.cw_min", mac.cw_min, 15),
+        ("header_bytes", config.header_bytes, 36),
+        ("preamble_s", config.preamble_s, 20e-6),
+    )
+    for key, value, want in fixed:
+        if not np.isclose(value, want, rtol=1e-9, atol=0.0):
+            refuse(key, value, f"{want} (802.11a in ns-3)")
+    if phy.path_loss != "log_distance":
+        refuse("phy.path_loss", phy.path_loss, "log_distance")
+    if phy.error_model not in ("table", "nist", "yans"):
+        refuse("phy.error_model", phy.error_model, "table, nist or yans")
+    mode = phy.mode or ""
+    rate = mode.removeprefix("ofdm-").removesuffix("mbps")
+    if not (mode.startswith("ofdm-") and rate.isdigit() and int(rate) in RATES):
+        refuse("phy.mode", phy.mode, ", ".join(f"ofdm-{r}mbps" for r in RATES))
+    if not np.isclose(config.bitrate_bps, int(rate) * 1e6):
+        refuse("bitrate_bps", config.bitrate_bps, f"{int(rate) * 1e6:g} (the rate of {mode})")
+    if phy.fading != "none":
+        refuse("phy.fading", phy.fading, "none")
+    if phy.shadowing_sigma_db != 0.0:
+        refuse("phy.shadowing_sigma_db", phy.shadowing_sigma_db, "0")
+    if phy.capture_margin_db is not None:
+        refuse("phy.capture_margin_db", phy.capture_margin_db, "none")
+    if phy.lock_sinr_db is not None:
+        refuse("phy.lock_sinr_db", phy.lock_sinr_db, "none")
+    if config.loss.model not in ("none", "bernoulli"):
+        refuse("loss.model", config.loss.model, "none or bernoulli (a post-reception error model)")
+    if config.max_frame_bytes is not None:
+        refuse("max_frame_bytes", config.max_frame_bytes, "none (no fragmentation)")
+    if not config.half_duplex:
+        refuse("half_duplex", config.half_duplex, "true")
+
+
+class _Bridge:
+    """The running bridge program and its line protocol."""
+
+    def __init__(self, config: ChannelConfig, n: int, seed: int, run: int) -> None:
+        self._proc = subprocess.Popen(
+            [str(bridge_binary())], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE, text=True, bufsize=1,
+        )  # fmt: skip
+        phy = config.phy
+        pd = phy.preamble_detection_dbm
+        fields = {
+            "n": n, "seed": seed, "run": run, "speed": config.propagation_speed_mps,
+            "exponent": phy.exponent, "refLoss": phy.reference_loss_db,
+            "refDistance": phy.reference_distance_m, "txPower": phy.tx_power_dbm,
+            "rxSensitivity": phy.sensitivity_dbm, "ccaSensitivity": phy.cca_threshold_dbm,
+            "noiseFigure": phy.noise_figure_db, "errorModel": phy.error_model,
+            "pd": int(pd is not None), "pdSnr": phy.preamble_detection_snr_db,
+            "pdRssi": pd if pd is not None else -82.0,
+            "rate": (phy.mode or "").removeprefix("ofdm-").removesuffix("mbps"),
+            "lossP": config.loss.p if config.loss.model == "bernoulli" else 0.0,
+        }  # fmt: skip
+        self.command("config " + " ".join(f"{k}={v!r}".replace("'", "") for k, v in fields.items()))
+        self._expect("ready")
+
+    def command(self, line: str) -> None:
+        assert self._proc.stdin is not None
+        try:
+            self._proc.stdin.write(line + "\n")
+        except BrokenPipeError:
+            self._died()
+
+    def _expect(self, word: str) -> str:
+        line = self._readline()
+        if not line.startswith(word):
+            raise RuntimeError(f"ns-3 bridge: expected {word!r}, got {line!r}")
+        return line
+
+    def _readline(self) -> str:
+        assert self._proc.stdout is not None
+        self._proc.stdin.flush()
+        line = self._proc.stdout.readline()
+        if not line:
+            self._died()
+        return line.rstrip("\n")
+
+    def _died(self):
+        err = self._proc.stderr.read() if self._proc.stderr else ""
+        raise RuntimeError(f"ns-3 bridge stopped: {err.strip()[:300] or 'no message'}")
+
+    def advance(self, until_ns: int, stop_on_rx: bool) -> tuple[list[list[str]], int]:
+        """Run ns-3 to ``until_ns`` (or its first delivery); the reported lines and its time."""
+        self.command(f"advance {until_ns} {int(stop_on_rx)}")
+        lines = []
+        while True:
+            line = self._readline()
+            if line.startswith("at "):
+                return lines, int(line.split()[1])
+            lines.append(line.split())
+
+    def close(self) -> None:
+        if self._proc.poll() is None:
+            try:
+                self.command("quit")
+                self._proc.stdin.close()
+                self._proc.wait(timeout=10)
+            except (OSError, subprocess.TimeoutExpired):
+                self._proc.kill()
+
+
+class Ns3Medium:
+    """A `netsim.interface.Channel` whose frames ns-3 carries.
+
+    Args:
+        env: the SimPy environment.
+        config: a channel configuration `check_ns3` accepts.
+        positions_m: ``(n, 2)`` start positions.
+        rng: the channel stream; ns-3's seed and run number are drawn from it.
+        mobility: where the nodes are over time (pushed to ns-3 before each frame).
+        reactive: stop ns-3 at every delivery instant (async mode).
+    """
+
+    def __init__(
+        self,
+        env: simpy.Environment,
+        config: ChannelConfig,
+        positions_m: np.ndarray,
+        rng: np.random.Generator,
+        mobility: Mobility | None = None,
+        reactive: bool = False,
+    ) -> None:
+        check_ns3(config)
+        self.env = env
+        self.config = config
+        # The geometry, airtime and topology count: netsim's, never carrying a frame.
+        self._shadow = Medium(env, config, positions_m, np.random.default_rng(0), mobility=mobility)
+        self.n_nodes = self._shadow.n_nodes
+        seed, run = (int(v) for v in rng.integers(1, 2**31 - 1, size=2))
+        self._bridge = _Bridge(config, self.n_nodes, seed, run)
+        self._mobility = mobility if mobility is not None and mobility.moving else None
+        self._reactive = reactive
+        self._radios = [Radio(env, i, self) for i in range(self.n_nodes)]
+        self._frames: dict[int, tuple[int, object, int, float]] = {}
+        self._next_id = 0
+        self._counts = dict.fromkeys(
+            ("transmissions", "bytes_sent", "receptions", "drops_range", "drops_loss", "frames",
+             "drops_collision", "drops_half_duplex", "drops_sensitivity", "drops_sinr",
+             "drops_mac_give_up", "drops_superseded"), 0,
+        )  # fmt: skip
+        self._airtime_s = 0.0
+        self._busy: list[tuple[float, float]] = []
+        self._pushed_at: float | None = None
+        self._push_positions(0.0)
+        self._wake = env.event()
+        env.process(self._clock())
+
+    # The Channel interface ---------------------------------------------------------
+
+    @property
+    def positions_m(self) -> np.ndarray:
+        """Read-only ``(n, 2)`` positions (as the netsim geometry has them)."""
+        return self._shadow.positions_m
+
+    def radio(self, node: int) -> Radio:
+        """The port of `node`."""
+        return self._radios[node]
+
+    def neighbours(self, node: int) -> np.ndarray:
+        """Nodes whose mean received power from `node` passes the reception thresholds."""
+        return self._shadow.neighbours(node)
+
+    def graph(self) -> nx.Graph:
+        """The connectivity graph, by mean received power."""
+        return self._shadow.graph()
+
+    def airtime_s(self, size_bytes: int) -> float:
+        """On-air time of a message of `size_bytes` (802.11a OFDM, header included)."""
+        return self._shadow.airtime_s(size_bytes)
+
+    def counts(self) -> dict[str, float | int]:
+        """The counters so far: ns-3's frames, receptions and drops; netsim's topology."""
+        out: dict[str, float | int] = dict(self._counts)
+        out["airtime_s"] = self._airtime_s
+        out["topology_changes"] = int(self._shadow.counts()["topology_changes"])
+        now = self.env.now
+        out["busy_fraction"] = _union_length(self._busy) / now if now > 0 else 0.0
+        return out
+
+    def close(self) -> None:
+        """Stop the bridge program."""
+        self._bridge.close()
+
+    # The transmitter the radios use -------------------------------------------------
+
+    def send(self, node: int, payload: object, size_bytes: int) -> None:
+        """Hand a message to ns-3 now (it queues every one: ns-3's MAC queue)."""
+        size = check_size(size_bytes)
+        if size + self.config.header_bytes > 2304 + 36:
+            raise ChannelConfigError(
+                f"a {size}-byte message exceeds the 802.11 MSDU limit (2304 bytes) of the "
+                "ns-3 backend, which does not fragment"
+            )
+        now = self.env.now
+        if self._mobility is not None:
+            self._push_positions(now)
+        frame = self._next_id
+        self._next_id += 1
+        self._frames[frame] = (node, payload, size, now)
+        self._bridge.command(f"send {_ns(now)} {node} {max(size, 8)} {frame}")
+        if not self._wake.triggered:
+            self._wake.succeed()
+
+    def when_idle(self, node: int) -> simpy.Event:
+        """Not offered by this backend (saturated senders are netsim's)."""
+        raise NotImplementedError("when_idle: the ns-3 backend carries agents' messages only")
+
+    # Internals ------------------------------------------------------------------------
+
+    def _push_positions(self, t: float) -> None:
+        if self._pushed_at == t:
+            return
+        self._pushed_at = t
+        positions = (
+            self._mobility.positions_at(t) if self._mobility is not None else self.positions_m
+        )
+        for i, (x, y) in enumerate(positions.tolist()):
+            self._bridge.command(f"pos {i} {x!r} {y!r}")
+
+    def _clock(self):
+        """Advance ns-3 alongside SimPy, never past the next SimPy event."""
+        env = self.env
+        while True:
+            # Let every process of this instant run first: their frames are handed over.
+            yield env.timeout(0)
+            horizon = env.peek()
+            if horizon == float("inf"):
+                # Nothing else will happen in SimPy until someone sends.
+                self._wake = env.event()
+                yield self._wake
+                continue
+            lines, at_ns = self._bridge.advance(_ns(horizon), self._reactive)
+            self._account(lines)
+            at_s = at_ns * 1e-9
+            deliveries = [line for line in lines if line[0] == "rx"]
+            if deliveries and at_s < horizon:
+                yield env.timeout(max(at_s - env.now, 0.0))
+                self._deliver(deliveries)
+            else:
+                if deliveries:
+                    # Delivered by the horizon: at their times, before it.
+                    for line in deliveries:
+                        env.process(self._later(line))
+                yield env.timeout(max(horizon - env.now, 0.0))
+
+    def _later(self, line):
+        yield self.env.timeout(max(int(line[1]) * 1e-9 - self.env.now, 0.0))
+        self._deliver([line])
+
+    def _deliver(self, lines) -> None:
+        for _, t_ns, receiver, frame in lines:
+            sender, payload, size, sent_s = self._frames[int(frame)]
+            self._radios[int(receiver)].receive(
+                Delivery(sender, int(receiver), payload, size, sent_s, int(t_ns) * 1e-9)
+            )
+
+    def _account(self, lines) -> None:
+        counts = self._counts
+        n_other = self.n_nodes - 1
+        for line in lines:
+            kind = line[0]
+            if kind == "tx":
+                mpdu, duration = int(line[4]), int(line[5]) * 1e-9
+                counts["frames"] += 1
+                counts["transmissions"] += 1
+                counts["bytes_sent"] += mpdu
+                self._airtime_s += duration
+                start = int(line[1]) * 1e-9
+                self._busy.append((start, start + duration))
+                # Every other node is out of range until ns-3 reports it.
+                counts["drops_range"] += n_other
+            elif kind == "rx":
+                counts["receptions"] += 1
+                counts["drops_range"] -= 1
+            elif kind == "drop":
+                reason = REASONS.get(line[4], "drops_sinr")
+                counts[reason] += 1
+                counts["drops_range"] -= 1
+
+
+def _ns(t_s: float) -> int:
+    return int(round(t_s * 1e9))
+
+
+def _union_length(intervals: list[tuple[float, float]]) -> float:
+    total, end = 0.0, -np.inf
+    for a, b in sorted(intervals):
+        if a > end:
+            total += b - a
+            end = b
+        elif b > end:
+            total += b - end
+            end = b
+    return total
