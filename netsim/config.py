@@ -158,6 +158,10 @@ class MacConfig:
             the start and after each own frame, as ns-3's Txop does (`netsim.mac.
             DcfPostBackoff`); a frame that finds it spent and the medium idle for a
             DIFS goes at once. False (the default): every frame draws its backoff.
+        access_jitter_s: 802.11 DCF: a message waits ``U[0, access_jitter_s]`` before it
+            enters the DCF (an application's send jitter, as RFC 5148 asks of MANET
+            protocols), so that nodes whose sends fall on one instant spread out; 0 (the
+            default): none.
         backoff_unit_s: 802.15.4 aUnitBackoffPeriod (20 symbols = 320 us), > 0.
         min_be: 802.15.4 macMinBE (3).
         max_be: 802.15.4 macMaxBE (5), >= min_be.
@@ -195,6 +199,7 @@ class MacConfig:
     max_sifs_frame_bytes: int = 18
     cca_samples: str = "window"
     post_backoff: bool = False
+    access_jitter_s: float = 0.0
 
     def __post_init__(self) -> None:
         check_choice("kind", self.kind, MAC_KINDS, "MAC")
@@ -203,6 +208,7 @@ class MacConfig:
         check_range("difs_s", self.difs_s, 0.0, math.inf, high_open=True)
         check_int("cw_min", self.cw_min, 0, 1 << 20)
         check_bool("post_backoff", self.post_backoff)
+        check_range("access_jitter_s", self.access_jitter_s, 0.0, math.inf, high_open=True)
         check_range(
             "backoff_unit_s", self.backoff_unit_s, 0.0, math.inf, low_open=True, high_open=True
         )

@@ -147,8 +147,26 @@ class Dcf(Mac):
         n = len(rngs)
         self._backoff_left = [0] * n
         self._access_start = [0.0] * n
+        self._jitter = config.access_jitter_s
+        self._pending_begin = [0] * n
         self._counting = np.zeros(n, dtype=bool)
         self._waiting = np.zeros(n, dtype=bool)  # access frozen, waits for idle
+
+    def begin(self, node: int, first_frame: bool) -> None:
+        """Start access for `node`'s next frame, after its send jitter if it has one."""
+        if self._jitter > 0.0 and first_frame:
+            delay = float(self._rngs[node].random()) * self._jitter
+            self._pending_begin[node] += 1
+            mark = self._pending_begin[node]
+            event = self.env.timeout(delay)
+            event.callbacks.append(lambda _e: self._after_jitter(node, mark))
+            return
+        self._access(node, first_frame)
+
+    def _after_jitter(self, node: int, mark: int) -> None:
+        # A newer message replaced this one during its jitter: only the newest goes on.
+        if self._pending_begin[node] == mark:
+            self._access(node, True)
 
     def _access(self, node: int, first_frame: bool) -> None:
         self._backoff_left[node] = int(self._rngs[node].integers(0, self.config.cw_min + 1))

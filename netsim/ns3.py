@@ -22,10 +22,11 @@ formula and the topology-change count.
 
 Counters: ``frames``, ``bytes_sent`` (MPDU bytes) and ``airtime_s`` from ns-3's data
 frames; ``receptions`` from its MAC deliveries; drops by ns-3's PHY reason
-(`REASONS`); a receiver that ns-3 reports nothing for (a signal below the
-sensitivity, which YANS does not deliver at all, or a frame the post-reception loss
-model dropped after decoding) is counted in ``drops_range`` or, with Bernoulli loss,
-in ``drops_loss``.
+(`REASONS`), a failed preamble detection counted as netsim counts it (``drops_range``
+where the pair's mean power is below the detection threshold, ``drops_sinr``
+otherwise); a receiver that ns-3 reports nothing for (a signal below the sensitivity,
+which YANS does not deliver at all, or a frame the post-reception loss model dropped)
+is counted in ``drops_range``.
 """
 
 from __future__ import annotations
@@ -64,7 +65,7 @@ REASONS = {
     "BUSY_DECODING_PREAMBLE": "drops_collision",
     "PREAMBLE_DETECTION_PACKET_SWITCH": "drops_collision",
     "FRAME_CAPTURE_PACKET_SWITCH": "drops_collision",
-    "PREAMBLE_DETECT_FAILURE": "drops_sensitivity",
+    "PREAMBLE_DETECT_FAILURE": "drops_sinr",
     "L_SIG_FAILURE": "drops_sinr",
     "SIG_A_FAILURE": "drops_sinr",
     "SIG_B_FAILURE": "drops_sinr",
@@ -130,13 +131,15 @@ def check_ns3(config: ChannelConfig) -> None:
 
     def refuse(key: str, value, allowed: str) -> None:
         raise ChannelConfigError(
-            f"channel.{key} = {value!r}: the ns-3 backend cannot express it; allowed: {allowed}"
+            f"{key} = {value!r}: the ns-3 backend cannot express it; allowed: {allowed}"
         )
 
     if config.reception != "sinr":
         refuse("reception", config.reception, "sinr (ns-3's PHY; start from preset wifi-6mbps)")
     if mac.kind != "csma":
         refuse("mac.kind", mac.kind, "csma (ns-3's 802.11 DCF)")
+    if not mac.post_backoff:
+        refuse("mac.post_backoff", mac.post_backoff, "true (ns-3's DCF always keeps one)")
     fixed = (
         ("mac.slot_s", mac.slot_s, 9e-6),
         ("mac.difs_s", mac.difs_s, 34e-6),
@@ -270,6 +273,7 @@ class Ns3Medium:
         self._shadow = Medium(env, config, positions_m, np.random.default_rng(0), mobility=mobility)
         self.n_nodes = self._shadow.n_nodes
         seed, run = (int(v) for v in rng.integers(1, 2**31 - 1, size=2))
+        self._jitter_rngs = rng.spawn(self._shadow.n_nodes)
         self._bridge = _Bridge(config, self.n_nodes, seed, run)
         self._mobility = mobility if mobility is not None and mobility.moving else None
         self._reactive = reactive
@@ -327,7 +331,7 @@ class Ns3Medium:
     # The transmitter the radios use -------------------------------------------------
 
     def send(self, node: int, payload: object, size_bytes: int) -> None:
-        """Hand a message to ns-3 now (it queues every one: ns-3's MAC queue)."""
+        """Hand a message to ns-3 (after its send jitter; ns-3's MAC queues every one)."""
         size = check_size(size_bytes)
         if size + self.config.header_bytes > 2304 + 36:
             raise ChannelConfigError(
@@ -340,7 +344,9 @@ class Ns3Medium:
         frame = self._next_id
         self._next_id += 1
         self._frames[frame] = (node, payload, size, now)
-        self._bridge.command(f"send {_ns(now)} {node} {max(size, 8)} {frame}")
+        jitter = self.config.mac.access_jitter_s
+        at = now + (float(self._jitter_rngs[node].random()) * jitter if jitter > 0 else 0.0)
+        self._bridge.command(f"send {_ns(at)} {node} {max(size, 8)} {frame}")
         if not self._wake.triggered:
             self._wake.succeed()
 
@@ -417,8 +423,16 @@ class Ns3Medium:
                 counts["drops_range"] -= 1
             elif kind == "drop":
                 reason = REASONS.get(line[4], "drops_sinr")
+                sender = self._frames[int(line[3])][0]
+                if line[4] == "PREAMBLE_DETECT_FAILURE" and not self._linked(sender, int(line[2])):
+                    continue  # below the detection power on average: out of range, as netsim says
                 counts[reason] += 1
                 counts["drops_range"] -= 1
+
+
+    def _linked(self, sender: int, receiver: int) -> bool:
+        """Whether the pair's mean received power passes the reception thresholds now."""
+        return bool(np.isin(receiver, self._shadow.neighbours(sender)))
 
 
 def _ns(t_s: float) -> int:

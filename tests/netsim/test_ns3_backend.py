@@ -13,7 +13,7 @@ import simpy
 from netsim import ChannelConfigError, Medium, channel_config_from_mapping
 from netsim.ns3 import INSTALL, Ns3Medium, Ns3Unavailable, bridge_binary
 
-WIFI = {"preset": "wifi-6mbps", "backend": "ns3"}
+WIFI = {"preset": "wifi-6mbps", "backend": "ns3", "mac": {"post_backoff": True}}
 
 
 def _ns3_ready() -> str | None:
@@ -38,12 +38,13 @@ needs_ns3 = pytest.mark.skipif(NS3_MISSING is not None, reason=f"ns-3 absent: {N
         ({"loss": {"model": "gilbert_elliott"}}, "channel.loss.model = 'gilbert_elliott'"),
         ({"mac": {"cw_min": 31}}, "channel.mac.cw_min = 31"),
         ({"max_frame_bytes": 500}, "channel.max_frame_bytes = 500"),
+        ({"mac": {"post_backoff": False}}, "channel.mac.post_backoff = False"),
     ],
 )
 def test_a_setting_ns3_cannot_express_is_refused_naming_the_key(extra, key):
     mapping = {**WIFI, **extra}
-    if "phy" in extra or "mac" in extra or "loss" in extra:
-        mapping = {**WIFI, **{k: dict(v) for k, v in extra.items()}}
+    if "mac" in extra:
+        mapping["mac"] = {**WIFI["mac"], **extra["mac"]}
     with pytest.raises(ChannelConfigError, match=f"{key}.*the ns-3 backend cannot express it"):
         channel_config_from_mapping(mapping)
 
@@ -166,7 +167,7 @@ seed: 2
 world: {area_m: [120, 120], agents: {count: 6, placement: chained, link_range_m: 40},
         tasks: {count: 10}}
 algorithm: {protocol: ed-cbba, bundle_size: 2}
-channel: {preset: wifi-6mbps, backend: ns3}
+channel: {preset: wifi-6mbps, backend: ns3, mac: {post_backoff: true, access_jitter_s: 0.005}}
 """
     spec = expand(parse_scenario(text))[0]
     out = simulate(spec)
@@ -177,3 +178,34 @@ channel: {preset: wifi-6mbps, backend: ns3}
     drops = sum(v for k, v in c.items() if k.startswith("drops_") and "superseded" not in k
                 and "give_up" not in k)  # fmt: skip
     assert c["receptions"] + drops == c["frames"] * 5
+
+
+@needs_ns3
+def test_with_send_jitter_synchronised_rounds_get_through_in_both_backends():
+    positions = [[0, 0], [10, 0], [20, 0], [30, 0]]
+    mapping = {"preset": "wifi-6mbps", "mac": {"post_backoff": True, "access_jitter_s": 0.01}}
+
+    def rounds(medium, env):
+        radios = [medium.radio(i) for i in range(4)]
+
+        def proc():
+            for r in range(20):
+                for i, radio in enumerate(radios):
+                    radio.send((r, i), 300)
+                yield env.timeout(1.0)
+
+        env.process(proc())
+        env.run(until=20.0)
+        return medium.counts()
+
+    env, ns3 = _medium(positions, mapping={**mapping, "backend": "ns3"})
+    real = rounds(ns3, env)
+    ns3.close()
+    env = simpy.Environment()
+    config = channel_config_from_mapping(mapping)
+    model = rounds(Medium(env, config, np.asarray(positions, float), np.random.default_rng(1)), env)
+    # 80 frames, 240 possible receptions: a 10 ms spread leaves few collisions (a frame
+    # is 0.5 ms long), in both; the two agree within a few frames' worth.
+    assert real["frames"] == model["frames"] == 80
+    assert real["receptions"] > 200 and model["receptions"] > 200
+    assert abs(real["receptions"] - model["receptions"]) <= 15
