@@ -17,10 +17,24 @@ def test_there_are_scenarios():
     assert any(p.name == "quick.yaml" for p in SCENARIOS)
 
 
+def _ns3_missing() -> str | None:
+    from netsim.ns3 import Ns3Unavailable, bridge_binary
+
+    try:
+        bridge_binary()
+    except Ns3Unavailable as exc:
+        return str(exc)
+    return None
+
+
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
 def test_scenario_runs_briefly(path):
     scenario, _ = load_scenario(path)
     specs = expand(scenario)
+    if any(spec.scenario.channel_config.backend == "ns3" for spec in specs):
+        missing = _ns3_missing()
+        if missing is not None:
+            pytest.skip(f"ns-3 absent: {missing}")
     for spec in (specs[0], specs[-1]):
         row = run_one(spec).run
         assert row["rounds"] >= 1
