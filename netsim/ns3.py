@@ -341,6 +341,7 @@ class Ns3Medium:
         now = self.env.now
         if self._mobility is not None:
             self._push_positions(now)
+            self._shadow._move(node)  # the sender's links of this instant, as netsim has them
         frame = self._next_id
         self._next_id += 1
         self._frames[frame] = (node, payload, size, now)

@@ -209,3 +209,28 @@ def test_with_send_jitter_synchronised_rounds_get_through_in_both_backends():
     assert real["frames"] == model["frames"] == 80
     assert real["receptions"] > 200 and model["receptions"] > 200
     assert abs(real["receptions"] - model["receptions"]) <= 15
+
+
+@needs_ns3
+def test_a_mission_flies_over_ns3_with_positions_pushed_per_frame():
+    from edcbba.experiment import expand
+    from edcbba.scenario import parse_scenario
+    from edcbba.simulate import simulate
+
+    text = """
+name: mission-over-ns3
+seed: 5
+world: {area_m: [200, 200], agents: {count: 5, placement: uniform, speed_mps: 5},
+        tasks: {count: 6, duration_s: 2}}
+algorithm: {protocol: cbba, bundle_size: 2}
+channel: {preset: wifi-6mbps, backend: ns3, mac: {post_backoff: true, access_jitter_s: 0.005}}
+mission: {duration_s: 40}
+events: [{at_s: 10, kind: task_arrival, count: 2}]
+"""
+    out = simulate(expand(parse_scenario(text))[0])
+    c = out.channel
+    assert c["receptions"] > 0 and c["topology_changes"] > 0
+    assert (~np.isnan(out.mission.record.completed_s)).sum() >= 6
+    drops = sum(v for k, v in c.items() if k.startswith("drops_") and "superseded" not in k
+                and "give_up" not in k)  # fmt: skip
+    assert c["receptions"] + drops == c["frames"] * (out.world.n_agents - 1)
