@@ -430,7 +430,6 @@ class Ns3Medium:
                 counts[reason] += 1
                 counts["drops_range"] -= 1
 
-
     def _linked(self, sender: int, receiver: int) -> bool:
         """Whether the pair's mean received power passes the reception thresholds now."""
         return bool(np.isin(receiver, self._shadow.neighbours(sender)))
