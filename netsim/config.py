@@ -162,6 +162,10 @@ class MacConfig:
             enters the DCF (an application's send jitter, as RFC 5148 asks of MANET
             protocols), so that nodes whose sends fall on one instant spread out; 0 (the
             default): none.
+        sense_delay_s: 802.11 DCF: how long after a signal starts a node's carrier
+            sense turns busy (802.11a's CCA time, 4 us: ns-3 reports busy once the
+            preamble is detected); a node whose backoff ends meanwhile transmits. 0 (the
+            default): at once.
         backoff_unit_s: 802.15.4 aUnitBackoffPeriod (20 symbols = 320 us), > 0.
         min_be: 802.15.4 macMinBE (3).
         max_be: 802.15.4 macMaxBE (5), >= min_be.
@@ -200,6 +204,7 @@ class MacConfig:
     cca_samples: str = "window"
     post_backoff: bool = False
     access_jitter_s: float = 0.0
+    sense_delay_s: float = 0.0
 
     def __post_init__(self) -> None:
         check_choice("kind", self.kind, MAC_KINDS, "MAC")
@@ -209,6 +214,7 @@ class MacConfig:
         check_int("cw_min", self.cw_min, 0, 1 << 20)
         check_bool("post_backoff", self.post_backoff)
         check_range("access_jitter_s", self.access_jitter_s, 0.0, math.inf, high_open=True)
+        check_range("sense_delay_s", self.sense_delay_s, 0.0, math.inf, high_open=True)
         check_range(
             "backoff_unit_s", self.backoff_unit_s, 0.0, math.inf, low_open=True, high_open=True
         )

@@ -140,6 +140,9 @@ def check_ns3(config: ChannelConfig) -> None:
         refuse("mac.kind", mac.kind, "csma (ns-3's 802.11 DCF)")
     if not mac.post_backoff:
         refuse("mac.post_backoff", mac.post_backoff, "true (ns-3's DCF always keeps one)")
+    if not np.isclose(mac.sense_delay_s, 4e-6, rtol=1e-9, atol=0.0):
+        refuse("mac.sense_delay_s", mac.sense_delay_s,
+               "4e-06 (ns-3's CCA turns busy once a preamble is detected, 4 us in)")  # fmt: skip
     fixed = (
         ("mac.slot_s", mac.slot_s, 9e-6),
         ("mac.difs_s", mac.difs_s, 34e-6),

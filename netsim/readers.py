@@ -19,7 +19,7 @@ _GILBERT_ELLIOTT = ("p_good_to_bad", "p_bad_to_good", "mean_burst")
 _GILBERT_ELLIOTT_TIME = ("mean_good_s", "mean_bad_s", "mean_burst_s")
 _EITHER_GILBERT_ELLIOTT = ("loss_good", "loss_bad", "mean_loss")
 _GILBERT_ELLIOTT_MODELS = ("gilbert_elliott", "gilbert_elliott_time")
-_DCF = ("slot_s", "difs_s", "cw_min", "post_backoff", "access_jitter_s")
+_DCF = ("slot_s", "difs_s", "cw_min", "post_backoff", "access_jitter_s", "sense_delay_s")
 _CSMA_802154 = (
     "backoff_unit_s", "min_be", "max_be", "max_backoffs", "cca_s", "turnaround_s",
     "sifs_s", "lifs_s", "max_sifs_frame_bytes", "cca_samples",

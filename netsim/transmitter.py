@@ -188,6 +188,8 @@ class ContentionTransmitter:
         )
         self._queues = [_Queue() for _ in range(n)]
         self._fifo = config.queue == "fifo"
+        # Carrier sense turns busy this long after a frame starts (802.11: its CCA time).
+        self._sense_delay = config.mac.sense_delay_s if config.mac.kind == "csma" else 0.0
         self._not_self = ~np.eye(n, dtype=bool)
 
     # Queue -----------------------------------------------------------------------
@@ -268,7 +270,7 @@ class ContentionTransmitter:
         frame.end_s = now + airtime
         self._reception.start(frame)
 
-        sense = env.timeout(0.0)
+        sense = env.timeout(self._sense_delay)
         sense.callbacks.append(lambda _event: self._sense_on(frame))
         end = simpy.Event(env)
         # Frame ends are URGENT: at any instant every ending frame is processed

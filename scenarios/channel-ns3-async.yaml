@@ -9,7 +9,7 @@ world:
   agents: {count: 10, placement: chained, link_range_m: 10}
   tasks: {count: 20, placement: uniform, value: 100}
 algorithm: {protocol: cbba, mode: async, bundle_size: 2, round_s: 1.0, termination: quiet, max_rounds: 300, min_interval_s: 0.05}
-channel: {preset: wifi-6mbps, backend: ns3, mac: {post_backoff: true, access_jitter_s: 0.005}}
+channel: {preset: wifi-6mbps, backend: ns3, mac: {post_backoff: true, access_jitter_s: 0.005, sense_delay_s: 4.0e-6}}
 sweep:
   channel.backend: [netsim, ns3]
   algorithm.protocol: [cbba, ed-cbba]

@@ -12,7 +12,7 @@ world:
   agents: {count: 10, placement: chained, link_range_m: 10}
   tasks: {count: 20, placement: uniform, value: 100}
 algorithm: {protocol: cbba, mode: sync, bundle_size: 2, round_s: 1.0, termination: quiet, max_rounds: 300}
-channel: {preset: wifi-6mbps, backend: ns3, mac: {post_backoff: true}}
+channel: {preset: wifi-6mbps, backend: ns3, mac: {post_backoff: true, sense_delay_s: 4.0e-6}}
 sweep:
   channel.backend: [netsim, ns3]
   algorithm.protocol: [cbba, ed-cbba]

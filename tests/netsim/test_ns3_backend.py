@@ -13,7 +13,7 @@ import simpy
 from netsim import ChannelConfigError, Medium, channel_config_from_mapping
 from netsim.ns3 import INSTALL, Ns3Medium, Ns3Unavailable, bridge_binary
 
-WIFI = {"preset": "wifi-6mbps", "backend": "ns3", "mac": {"post_backoff": True}}
+WIFI = {"preset": "wifi-6mbps", "backend": "ns3", "mac": {"post_backoff": True, "sense_delay_s": 4e-6}}
 
 
 def _ns3_ready() -> str | None:
@@ -39,6 +39,7 @@ needs_ns3 = pytest.mark.skipif(NS3_MISSING is not None, reason=f"ns-3 absent: {N
         ({"mac": {"cw_min": 31}}, "channel.mac.cw_min = 31"),
         ({"max_frame_bytes": 500}, "channel.max_frame_bytes = 500"),
         ({"mac": {"post_backoff": False}}, "channel.mac.post_backoff = False"),
+        ({"mac": {"sense_delay_s": 0.0}}, "channel.mac.sense_delay_s = 0.0"),
     ],
 )
 def test_a_setting_ns3_cannot_express_is_refused_naming_the_key(extra, key):
@@ -114,7 +115,9 @@ def test_synchronised_rounds_collide_in_ns3_as_in_netsim_with_post_backoff():
     real = rounds(ns3, env)
     ns3.close()
     env = simpy.Environment()
-    config = channel_config_from_mapping({"preset": "wifi-6mbps", "mac": {"post_backoff": True}})
+    config = channel_config_from_mapping(
+        {"preset": "wifi-6mbps", "mac": {"post_backoff": True, "sense_delay_s": 4e-6}}
+    )
     model = rounds(Medium(env, config, np.asarray(positions, float), np.random.default_rng(1)), env)
     # After the first round every backoff is spent: all four start a DIFS after the
     # round's start and hear nothing (half duplex), in both.
@@ -167,7 +170,8 @@ seed: 2
 world: {area_m: [120, 120], agents: {count: 6, placement: chained, link_range_m: 40},
         tasks: {count: 10}}
 algorithm: {protocol: ed-cbba, bundle_size: 2}
-channel: {preset: wifi-6mbps, backend: ns3, mac: {post_backoff: true, access_jitter_s: 0.005}}
+channel: {preset: wifi-6mbps, backend: ns3,
+          mac: {post_backoff: true, access_jitter_s: 0.005, sense_delay_s: 4.0e-6}}
 """
     spec = expand(parse_scenario(text))[0]
     out = simulate(spec)
@@ -183,7 +187,8 @@ channel: {preset: wifi-6mbps, backend: ns3, mac: {post_backoff: true, access_jit
 @needs_ns3
 def test_with_send_jitter_synchronised_rounds_get_through_in_both_backends():
     positions = [[0, 0], [10, 0], [20, 0], [30, 0]]
-    mapping = {"preset": "wifi-6mbps", "mac": {"post_backoff": True, "access_jitter_s": 0.01}}
+    mapping = {"preset": "wifi-6mbps", "mac": {"post_backoff": True, "access_jitter_s": 0.01,
+                                               "sense_delay_s": 4e-6}}
 
     def rounds(medium, env):
         radios = [medium.radio(i) for i in range(4)]
@@ -223,7 +228,8 @@ seed: 5
 world: {area_m: [200, 200], agents: {count: 5, placement: uniform, speed_mps: 5},
         tasks: {count: 6, duration_s: 2}}
 algorithm: {protocol: cbba, bundle_size: 2}
-channel: {preset: wifi-6mbps, backend: ns3, mac: {post_backoff: true, access_jitter_s: 0.005}}
+channel: {preset: wifi-6mbps, backend: ns3,
+          mac: {post_backoff: true, access_jitter_s: 0.005, sense_delay_s: 4.0e-6}}
 mission: {duration_s: 40}
 events: [{at_s: 10, kind: task_arrival, count: 2}]
 """
