@@ -269,6 +269,10 @@ class Mission:
         self.changed_tasks = False
         self._cache: tuple[float, np.ndarray] | None = None
 
+    def event_times(self) -> list[float]:
+        """The distinct times after 0 at which something happens, in order."""
+        return sorted({t for t, *_ in self._timeline if t > 0.0})
+
     # The medium's mobility model ---------------------------------------------------
 
     @property

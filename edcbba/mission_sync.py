@@ -34,8 +34,8 @@ from edcbba.core.bundle import build_bundle
 from edcbba.core.state import NO_WINNER
 from edcbba.messages import DigestMessage, MessageSizes, state_digest
 from edcbba.mission import Mission
-from edcbba.outcome import RunContext, RunLog
-from edcbba.sync import SyncMonitor, _consensus_phase, _digest_checks, _Observed, _send_phase
+from edcbba.outcome import RoundLog, RunContext, RunLog
+from edcbba.sync import SyncMonitor, _consensus_phase, _observe, _send_phase
 
 __all__ = ["MissionMonitor", "run_mission"]
 
@@ -56,8 +56,6 @@ class MissionMonitor(SyncMonitor):
 
     def close_round(self, changed_agents: int) -> bool:
         """Record agreement per task and for the team; stop at the mission's end."""
-        from edcbba.outcome import RoundLog
-
         r = len(self.log)
         self.log.append(RoundLog(changed_agents=changed_agents))
         mission = self.mission
@@ -126,8 +124,7 @@ def _presume_failures(ctx: RunContext, mission: Mission, last_heard, presumed, t
 
 def _events_process(ctx: RunContext, mission: Mission):
     """Advance the mission at every event's own time (a crash silences a radio at once)."""
-    times = sorted({t for t, *_ in mission._timeline if t > 0.0})
-    for t in times:
+    for t in mission.event_times():
         if t >= mission.plan.duration_s:
             return
         yield ctx.env.timeout(t - ctx.env.now)
@@ -156,7 +153,7 @@ def _mission_team(ctx: RunContext, mission: Mission, monitor: MissionMonitor, ti
     n_agents = len(team.agents)
     features = protocol.sync_features(n_agents)
     states = [protocol.new_state() for _ in team.agents]
-    last_bids, last_winners = team.winning_bids.copy(), team.winners.copy()
+    last = (team.winning_bids.copy(), team.winners.copy())
     last_heard = np.full((n_agents, n_agents), -1.0)
     presumed = np.zeros((n_agents, n_agents), dtype=bool)
     last_sent = np.zeros(n_agents, dtype=np.int64)
@@ -178,24 +175,16 @@ def _mission_team(ctx: RunContext, mission: Mission, monitor: MissionMonitor, ti
         live = np.flatnonzero(mission.live)
         for i in live:
             build_bundle(team.agents[i], ctx.score, ctx.bundle_size)
-        changed = np.any(team.winning_bids != last_bids, axis=1) | np.any(
-            team.winners != last_winners, axis=1
-        )
-        changed &= mission.live
-        covered = features.pruning.covered(team, changed, last_bids, last_winners, heard.causes)
-        if changed.any():
-            last_bids, last_winners = team.winning_bids.copy(), team.winners.copy()
-        mismatch, matched, consistent = _digest_checks(team, heard, features.overhears)
+        seen, last = _observe(team, features, heard, last, round_index, mission.live)
         if ctx.on_round is not None:
             ctx.on_round(round_index, team)
-        if monitor.close_round(int(np.count_nonzero(changed))):
+        if monitor.close_round(int(np.count_nonzero(seen.changed))):
             return
-        seen = _Observed(round_index, changed, heard.stale, mismatch, covered, matched, consistent)
         known = int(np.count_nonzero(mission.known))
         if known not in sizes:
             sizes[known] = MessageSizes.measure(known, n_agents, with_neighbours=carries).full
         full, digests, sent_bytes, senders = _send_phase(
-            ctx, features, states, seen, (last_bids, last_winners), live.tolist(), sizes[known]
+            ctx, features, states, seen, last, live.tolist(), sizes[known]
         )
         last_sent[senders] = round_index
         if beacon_rounds is not None:

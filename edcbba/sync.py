@@ -238,6 +238,34 @@ class _Observed:
         )
 
 
+def _observe(
+    team: TeamState,
+    features: SyncFeatures,
+    heard: _Heard,
+    last: tuple[np.ndarray, np.ndarray],
+    round_index: int,
+    live: np.ndarray | None = None,
+) -> tuple[_Observed, tuple[np.ndarray, np.ndarray]]:
+    """What every agent observes once its bundle is built, and the state its messages carry.
+
+    ``last`` is the (y, z) of the last round in which some agent changed; an agent
+    changed if its row differs from it (``live``, mission mode: only live agents count).
+    """
+    last_bids, last_winners = last
+    changed = np.any(team.winning_bids != last_bids, axis=1) | np.any(
+        team.winners != last_winners, axis=1
+    )
+    if live is not None:
+        changed &= live
+    covered = features.pruning.covered(team, changed, last_bids, last_winners, heard.causes)
+    if changed.any():
+        # New arrays, never mutated: sent payloads may keep views of their rows.
+        last = (team.winning_bids.copy(), team.winners.copy())
+    mismatch, matched, consistent = _digest_checks(team, heard, features.overhears)
+    seen = _Observed(round_index, changed, heard.stale, mismatch, covered, matched, consistent)
+    return seen, last
+
+
 def _send_phase(
     ctx: RunContext,
     features: SyncFeatures,
@@ -293,29 +321,19 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
     team, protocol = ctx.team, ctx.protocol
     features = protocol.sync_features(len(team.agents))
     states = [protocol.new_state() for _ in team.agents]
-    last_bids, last_winners = team.winning_bids.copy(), team.winners.copy()
+    last = (team.winning_bids.copy(), team.winners.copy())
     round_index = 0
     while True:
         heard = _consensus_phase(ctx, features, round_index)
         # Bundle building depends only on y, z and the bundle: unchanged, it adds nothing.
         for i in np.flatnonzero(heard.dirty):
             build_bundle(team.agents[i], ctx.score, ctx.bundle_size)
-        changed = np.any(team.winning_bids != last_bids, axis=1) | np.any(
-            team.winners != last_winners, axis=1
-        )
-        covered = features.pruning.covered(team, changed, last_bids, last_winners, heard.causes)
-        if changed.any():
-            # New arrays, never mutated: sent payloads may keep views of their rows.
-            last_bids, last_winners = team.winning_bids.copy(), team.winners.copy()
-        mismatch, matched, consistent = _digest_checks(team, heard, features.overhears)
+        seen, last = _observe(team, features, heard, last, round_index)
         if ctx.on_round is not None:
             ctx.on_round(round_index, team)
-        if monitor.close_round(int(np.count_nonzero(changed))):
+        if monitor.close_round(int(np.count_nonzero(seen.changed))):
             return
-        seen = _Observed(
-            round_index, changed, heard.stale, mismatch, covered, matched, consistent
-        )
-        sent = _send_phase(ctx, features, states, seen, (last_bids, last_winners))
+        sent = _send_phase(ctx, features, states, seen, last)
         monitor.count_sent(*sent[:3])
         yield ctx.env.timeout(ctx.round_s)
         round_index += 1
