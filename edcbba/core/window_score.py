@@ -27,30 +27,24 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from edcbba.core.score import World
+from edcbba.core.score import TimeDiscountedReward, World
 
 __all__ = ["TimeWindowReward"]
 
 
-class TimeWindowReward:
-    """MIT-ACL's windowed score for a world with ``task_windows_s``."""
+class TimeWindowReward(TimeDiscountedReward):
+    """MIT-ACL's windowed score for a world with ``task_windows_s``.
+
+    The distances, values, durations, availability and compatibility are the default
+    score's (`TimeDiscountedReward`); the bids, the path score and the planned starts
+    are this module's.
+    """
 
     def __init__(self, world: World) -> None:
         assert world.task_windows_s is not None
-        self.world = world
-        tasks = world.task_positions_m
-        self._agent_task_m = np.linalg.norm(
-            world.agent_positions_m[:, None, :] - tasks[None, :, :], axis=-1
-        )
-        self._task_task_m = np.linalg.norm(tasks[:, None, :] - tasks[None, :, :], axis=-1)
-        self._values = np.asarray(world.task_values, dtype=np.float64)
-        self._durations = np.asarray(world.task_durations_s, dtype=np.float64)
+        super().__init__(world)
         self._open = world.task_windows_s[:, 0].astype(np.float64)
         self._close = world.task_windows_s[:, 1].astype(np.float64)
-        self._discount = float(world.discount_per_s)
-        available = world.agent_available_s
-        self._available = np.zeros(world.n_agents) if available is None else available
-        self._compatible = world.compatible
         # Planned start of each task on each agent's path, and the last bids' starts.
         self._planned: list[dict[int, float]] = [{} for _ in range(world.n_agents)]
         self._last_start = np.zeros((world.n_agents, world.n_tasks))
@@ -68,14 +62,6 @@ class TimeWindowReward:
         """The sum of the path's rewards at their planned starts."""
         return float(sum(self.reward(t, s) for t, s in zip(path, self.planned_starts_s(agent, path),
                                                            strict=True)))  # fmt: skip
-
-    def path_length_m(self, agent: int, path: Sequence[int]) -> float:
-        """Distance travelled from the start through every task of ``path``."""
-        if not path:
-            return 0.0
-        legs = [self._agent_task_m[agent, path[0]]]
-        legs.extend(self._task_task_m[a, b] for a, b in zip(path[:-1], path[1:], strict=True))
-        return float(sum(legs))
 
     def inserted(self, agent: int, task: int) -> None:
         """``task`` joined the agent's path where its last bid put it: record its start."""
