@@ -44,6 +44,22 @@ def _draw_map(ax, agents_m, tasks_m, links, paths, color, paths_by: str, area_m)
     ax.set_title("allocation", fontsize=10)
 
 
+def _draw_sends(bx, broadcasts_per_round, digests_per_round, colors, xlabel: str) -> None:
+    """Each protocol's full broadcasts (solid) and digests (dashed) per round."""
+    for protocol, counts in broadcasts_per_round.items():
+        bx.step(range(len(counts)), counts, where="post", color=colors[protocol],
+                label=f"{protocol.upper()} full")  # fmt: skip
+        digests = (digests_per_round or {}).get(protocol, ())
+        if any(digests):
+            bx.step(range(len(digests)), digests, where="post", color=colors[protocol],
+                    ls="--", label=f"{protocol.upper()} digests")  # fmt: skip
+    bx.set_xlabel(xlabel)
+    bx.set_ylabel("messages sent in the round")
+    bx.set_title("full broadcasts (solid) and digests (dashed) per round", fontsize=10)
+    bx.legend(fontsize=8)
+    bx.grid(alpha=0.3)
+
+
 def draw_allocation(
     agents_m: np.ndarray,
     tasks_m: np.ndarray,
@@ -79,18 +95,7 @@ def draw_allocation(
     first = next(iter(colors), "")
     _draw_map(ax, agents_m, tasks_m, links, paths, colors.get(first, "tab:blue"),
               first.upper(), area_m)  # fmt: skip
-    for protocol, counts in broadcasts_per_round.items():
-        bx.step(range(len(counts)), counts, where="post", color=colors[protocol],
-                label=f"{protocol.upper()} full")  # fmt: skip
-        digests = (digests_per_round or {}).get(protocol, ())
-        if any(digests):
-            bx.step(range(len(digests)), digests, where="post", color=colors[protocol],
-                    ls="--", label=f"{protocol.upper()} digests")  # fmt: skip
-    bx.set_xlabel("iteration (round)")
-    bx.set_ylabel("messages sent in the round")
-    bx.set_title("full broadcasts (solid) and digests (dashed) per round", fontsize=10)
-    bx.legend(fontsize=8)
-    bx.grid(alpha=0.3)
+    _draw_sends(bx, broadcasts_per_round, digests_per_round, colors, "iteration (round)")
     fig.suptitle(title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -156,18 +161,7 @@ def draw_mission(
               frameon=False)  # fmt: skip
     ax.set_title(f"mission: {int(done.sum())} of {int(mission.known.sum())} tasks done",
                  fontsize=10)  # fmt: skip
-    for protocol, counts in broadcasts_per_round.items():
-        bx.step(range(len(counts)), counts, where="post", color=colors[protocol],
-                label=f"{protocol.upper()} full")  # fmt: skip
-        digests = (digests_per_round or {}).get(protocol, ())
-        if any(digests):
-            bx.step(range(len(digests)), digests, where="post", color=colors[protocol],
-                    ls="--", label=f"{protocol.upper()} digests")  # fmt: skip
-    bx.set_xlabel("round (s / round_s)")
-    bx.set_ylabel("messages sent in the round")
-    bx.set_title("full broadcasts (solid) and digests (dashed) per round", fontsize=10)
-    bx.legend(fontsize=8)
-    bx.grid(alpha=0.3)
+    _draw_sends(bx, broadcasts_per_round, digests_per_round, colors, "round (s / round_s)")
     fig.suptitle(title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
