@@ -38,7 +38,8 @@ import numpy as np
 from edcbba.core.mission_score import WindowedReward
 from edcbba.core.score import World
 from edcbba.core.state import NO_WINNER, TeamState
-from edcbba.scenario import Scenario, generated_bound
+from edcbba.scenario import Scenario
+from edcbba.scenario_mission import generated_bound
 
 __all__ = ["FAR_M", "Mission", "MissionPlan", "MissionRecord", "make_plan"]
 
@@ -122,8 +123,7 @@ def make_plan(sc: Scenario, world: World, rng: np.random.Generator) -> MissionPl
             where = placed(event)
             times = np.full(where.shape[0], event.at_s)
         else:
-            start = event.start_s or 0.0
-            end = min(event.end_s if event.end_s is not None else duration, duration)
+            start, end = event.span_s(duration)
             expected = event.rate_per_s * (end - start)
             count = min(int(rng.poisson(expected)), generated_bound(expected))
             times = np.sort(rng.uniform(start, end, size=count))
@@ -164,8 +164,7 @@ def _crashes(sc: Scenario, joins: np.ndarray, duration: float, rng: np.random.Ge
         if event.kind == "agent_failure":
             timed.extend((event.at_s, n, agent) for agent in event.agents)
         elif event.kind == "agent_failures":
-            start = event.start_s or 0.0
-            end = min(event.end_s if event.end_s is not None else duration, duration)
+            start, end = event.span_s(duration)
             expected = event.rate_per_s * (end - start)
             count = min(int(rng.poisson(expected)), generated_bound(expected))
             timed.extend((float(t), n, None) for t in np.sort(rng.uniform(start, end, count)))

@@ -39,11 +39,10 @@ from edcbba.scenario_hetero import (
     per_entity,
     windows_nonempty,
 )
-from edcbba.scenario_mission import MAX_GENERATED, EventConfig, MissionConfig
+from edcbba.scenario_mission import EventConfig, MissionConfig, check_mission
 from edcbba.scenario_mobility import MobilityConfig
 from edcbba.scenario_types import (
     INT64_MAX,
-    MAX_ROUNDS,
     Float,
     NonNegativeFloat,
     Point,
@@ -328,7 +327,7 @@ class Scenario(Strict):
 
     @model_validator(mode="after")
     def _mission_rules(self) -> Scenario:
-        _check_mission(self)
+        check_mission(self, MAX_AGENTS, MAX_AGENT_TASKS)
         return self
 
     @field_validator("name")
@@ -398,111 +397,6 @@ class Scenario(Strict):
             except ValidationError as exc:
                 raise ScenarioError(_format_validation(exc, prefix="", swept=swept)) from None
             yield swept, resolved
-
-
-def _check_mission(sc: Scenario) -> None:
-    """The rules that tie ``mission``, ``events`` and mobility together (see the README)."""
-    model = sc.world.agents.mobility.model
-    if sc.mission is None:
-        if sc.events:
-            raise ValueError("events: timed events need a mission section (mission.duration_s)")
-        if model == "follow_plan":
-            raise ValueError(
-                "world.agents.mobility.model = 'follow_plan': agents follow their plans only "
-                "in a mission; add mission.duration_s or choose another model"
-            )
-        return
-    if model not in ("static", "follow_plan"):
-        raise ValueError(
-            f"world.agents.mobility.model = {model!r}: in a mission the agents fly their "
-            "paths; allowed: follow_plan (the mission's default)"
-        )
-    if sc.algorithm.mode != "sync":
-        raise ValueError(
-            "algorithm.mode = 'async': mission mode runs in sync rounds; allowed: sync"
-        )
-    duration = sc.mission.duration_s
-    if duration / sc.algorithm.round_s > MAX_ROUNDS:
-        raise ValueError(
-            f"mission.duration_s = {duration}: at most {MAX_ROUNDS} rounds of "
-            f"algorithm.round_s = {sc.algorithm.round_s}"
-        )
-    width, height = sc.world.area_m
-    agents = sc.world.agents.count
-    tasks = sc.world.tasks.count
-    joined_at = [0.0] * agents
-    timed = sorted(
-        (e for e in sc.events if e.at_s is not None), key=lambda e: (e.at_s, e.kind != "agent_join")
-    )
-    for n, event in enumerate(sc.events):
-        where = f"events[{n}]"
-        if event.kind == "agent_join" and isinstance(sc.world.agents.speed_mps, list):
-            raise ValueError(
-                f"{where}: agents that join fly at world.agents.speed_mps, which is a list; "
-                "give one speed for all agents in a mission with joins"
-            )
-        for key in ("value", "duration_s"):
-            if (
-                event.kind in ("task_arrival", "task_arrivals")
-                and getattr(event, key) is None
-                and isinstance(getattr(sc.world.tasks, key), list)
-            ):
-                raise ValueError(
-                    f"{where}.{key}: required, since world.tasks.{key} is a list (one per "
-                    "task of the world)"
-                )
-        if event.at_s is not None and event.at_s >= duration:
-            raise ValueError(
-                f"{where}.at_s = {event.at_s}: never happens in a mission of "
-                f"mission.duration_s = {duration}"
-            )
-        if event.start_s is not None and event.start_s >= duration:
-            raise ValueError(f"{where}.start_s = {event.start_s}: at or after the mission's end")
-        for m, (x, y) in enumerate(event.positions or []):
-            if not (0 <= x <= width and 0 <= y <= height):
-                raise ValueError(
-                    f"{where}.positions[{m}] = [{x}, {y}] lies outside area_m [{width}, {height}]"
-                )
-        if event.rate_per_s is not None:
-            span = min(event.end_s or duration, duration) - (event.start_s or 0.0)
-            expected = event.rate_per_s * span
-            if expected > MAX_GENERATED:
-                raise ValueError(
-                    f"{where}.rate_per_s = {event.rate_per_s}: {expected:.0f} expected events "
-                    f"over {span} s; at most {MAX_GENERATED}"
-                )
-            if event.kind == "task_arrivals":
-                tasks += generated_bound(expected)
-    for event in timed:
-        if event.kind == "agent_join":
-            joined_at += [event.at_s] * event.size
-        elif event.kind == "task_arrival":
-            tasks += event.size
-    for n, event in enumerate(sc.events):
-        for agent in event.agents or []:
-            if agent >= len(joined_at) or joined_at[agent] > event.at_s:
-                raise ValueError(
-                    f"events[{n}].agents: agent {agent} does not exist at at_s = {event.at_s} "
-                    f"(agents 0..{agents - 1} start; joins add the next ids)"
-                )
-    if len(joined_at) > MAX_AGENTS:
-        raise ValueError(
-            f"world.agents.count + joins = {len(joined_at)}: at most {MAX_AGENTS} agents"
-        )
-    if len(joined_at) * tasks > MAX_AGENT_TASKS:
-        raise ValueError(
-            f"agents x tasks over the mission (arrivals included, generators at their "
-            f"bound) = {len(joined_at)} x {tasks}: at most {MAX_AGENT_TASKS}"
-        )
-
-
-def generated_bound(expected: float) -> int:
-    """The most events a Poisson generator of mean ``expected`` is allowed to draw.
-
-    Ten standard deviations above the mean: the tables are sized for it, and a draw
-    beyond it (probability below 1e-20) is cut there.
-    """
-    return int(math.ceil(expected + 10.0 * math.sqrt(expected) + 10.0))
 
 
 def _set_dotted(data: dict[str, Any], key: str) -> dict[str, Any]:
