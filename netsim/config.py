@@ -176,6 +176,9 @@ class MacConfig:
             detectable signal is present at any time in the window.
         turnaround_s: Rx-to-Tx turnaround after a clear CCA (802.15.4: 12 symbols =
             192 us), >= 0.
+        rx_turnaround_s: Tx-to-Rx turnaround: after its own frame a radio receives
+            nothing for this long (ns-3 3.37's LR-WPAN: 192 us, frames arriving then
+            are half-duplex drops), >= 0; 0 (the default): it receives at once.
         sifs_s: 802.15.4 interframe spacing after a frame of at most
             `max_sifs_frame_bytes` (macSIFSPeriod, 12 symbols = 192 us): the sender
             starts no CSMA-CA for its next frame before it has passed; >= 0.
@@ -198,6 +201,7 @@ class MacConfig:
     max_backoffs: int = 4
     cca_s: float = 128e-6
     turnaround_s: float = 0.0
+    rx_turnaround_s: float = 0.0
     sifs_s: float = 0.0
     lifs_s: float = 0.0
     max_sifs_frame_bytes: int = 18
@@ -225,6 +229,7 @@ class MacConfig:
         check_int("max_backoffs", self.max_backoffs, 0, 1000)
         check_range("cca_s", self.cca_s, 0.0, math.inf, high_open=True)
         check_range("turnaround_s", self.turnaround_s, 0.0, math.inf, high_open=True)
+        check_range("rx_turnaround_s", self.rx_turnaround_s, 0.0, math.inf, high_open=True)
         check_range("sifs_s", self.sifs_s, 0.0, math.inf, high_open=True)
         check_range("lifs_s", self.lifs_s, 0.0, math.inf, high_open=True)
         check_int("max_sifs_frame_bytes", self.max_sifs_frame_bytes, 0, 10**6)
@@ -232,6 +237,8 @@ class MacConfig:
 
 
 BOLTZMANN_NS3 = 1.3803e-23
+#: `PhyConfig.chunks` values.
+CHUNK_RULES = ("every_change", "starts_and_end")
 """Boltzmann's constant as ns-3 writes it (J/K)."""
 
 
@@ -281,6 +288,23 @@ class PhyConfig:
         lock_sinr_db: Optional (error-rate models, no preamble detection): a free
             receiver locks onto a frame only if its SINR at arrival exceeds this
             (ns-3 LR-WPAN: -5 dB).
+        chunks: Error-rate models: when a locked frame's chunk closes.
+            ``"every_change"`` (the default; ns-3's Wi-Fi InterferenceHelper): at every
+            start or end of any signal, so each chunk has one interference.
+            ``"starts_and_end"`` (ns-3 3.37's LrWpanPhy): only when a signal starts or
+            the frame ends, with the interference present then, so an interferer that
+            ends inside a chunk does not count for it.
+        arrival_order: Error-rate models without preamble detection: which of the
+            frames that start at one instant a free receiver locks onto. ``"sender"``
+            (the default): the first one started; ``"distance"``: the nearest sender's,
+            which arrives first (ns-3's propagation delay orders them: LR-WPAN); the
+            others are collisions there, and do not count against its lock SINR; and
+            a node that starts transmitting in that instant takes none of them
+            (half-duplex drops).
+        cca_locked: Error-rate models without preamble detection: carrier sense is
+            also busy at a receiver while it is locked onto a frame, however weak (ns-3
+            3.37's LrWpanPhy reports BUSY_RX so); False (the default): only signals at
+            or above `cca_threshold_dbm` make it busy.
         capture_margin_db: Optional (error-rate models; ``None`` = no capture, ns-3's
             default): a frame this much stronger than the locked one, arriving within
             `capture_window_s` of its start, takes the receiver over
@@ -310,6 +334,9 @@ class PhyConfig:
     error_model: str = "threshold"
     mode: str | None = None
     lock_sinr_db: float | None = None
+    chunks: str = "every_change"
+    arrival_order: str = "sender"
+    cca_locked: bool = False
     capture_margin_db: float | None = None
     capture_window_s: float = 16e-6
     shadowing_sigma_db: float = 0.0
@@ -356,6 +383,19 @@ class PhyConfig:
                 )
         if self.lock_sinr_db is not None:
             check_finite("lock_sinr_db", self.lock_sinr_db)
+        check_choice("chunks", self.chunks, CHUNK_RULES, "chunk rule")
+        check_choice("arrival_order", self.arrival_order, ("sender", "distance"), "arrival order")
+        check_bool("cca_locked", self.cca_locked)
+        if self.preamble_detection_dbm is not None and self.cca_locked:
+            raise ChannelConfigError(
+                "cca_locked=True: with preamble detection the CCA threshold is the "
+                "detection's; allowed with preamble_detection_dbm set: false"
+            )
+        if self.arrival_order == "distance" and self.preamble_detection_dbm is not None:
+            raise ChannelConfigError(
+                "arrival_order='distance': preamble detection already picks the strongest "
+                "frame of an instant; allowed with preamble_detection_dbm set: sender"
+            )
         if self.capture_margin_db is not None:
             check_range("capture_margin_db", self.capture_margin_db, 0.0, math.inf, high_open=True)
         check_range("capture_window_s", self.capture_window_s, 0.0, math.inf, high_open=True)

@@ -126,3 +126,34 @@ PRESETS: dict[str, dict[str, object]] = {
     },
 }
 """Named radio presets: nested defaults that explicit keys override."""
+
+# IEEE 802.15.4 as ns-3 3.37's LR-WPAN has it, for channel.backend ns3 and for netsim
+# on the same physics (the ns-3 cross-check). The MAC, frames and timing are the
+# 802.15.4 preset's; the receiver is ns-3's, whose LrWpanPhy fixes it:
+# - noise kT over its 5 MHz of spectrum bins, no noise figure: -106.99 dBm;
+# - no sensitivity: it locks onto any frame whose SINR at arrival exceeds -5 dB, so
+#   the floor here sits just below that, at -112 dBm;
+# - its CCA is busy while it is locked onto a frame (phy.cca_locked) or the power
+#   reaches -96.58 dBm, 10 dB above its -106.58 dBm reference;
+# - its chunks close only when a signal starts or the frame ends (phy.chunks);
+# - after its own frame it is deaf for the Tx-to-Rx turnaround (mac.rx_turnaround_s);
+# - of frames that start at one instant it locks onto the nearest sender's, which
+#   arrives first (phy.arrival_order).
+# ns-3's MAC queues every request: fifo. Range (half of the 127-byte frames get
+# through at -0.7 dB SNR): about 160 m.
+PRESETS["802.15.4-ns3"] = {
+    **PRESETS["802.15.4"],
+    "range_m": 160.0,
+    "queue": "fifo",
+    "mac": {**PRESETS["802.15.4"]["mac"], "rx_turnaround_s": 192e-6},  # type: ignore[dict-item]
+    "phy": {
+        **PRESETS["802.15.4"]["phy"],  # type: ignore[dict-item]
+        "noise_figure_db": 0.0,
+        "bandwidth_hz": 5e6,
+        "sensitivity_dbm": -112.0,
+        "cca_threshold_dbm": -96.58,
+        "cca_locked": True,
+        "chunks": "starts_and_end",
+        "arrival_order": "distance",
+    },
+}

@@ -22,10 +22,13 @@ _GILBERT_ELLIOTT_MODELS = ("gilbert_elliott", "gilbert_elliott_time")
 _DCF = ("slot_s", "difs_s", "cw_min", "post_backoff", "access_jitter_s", "sense_delay_s")
 _CSMA_802154 = (
     "backoff_unit_s", "min_be", "max_be", "max_backoffs", "cca_s", "turnaround_s",
-    "sifs_s", "lifs_s", "max_sifs_frame_bytes", "cca_samples",
+    "sifs_s", "lifs_s", "max_sifs_frame_bytes", "cca_samples", "rx_turnaround_s",
 )  # fmt: skip
 _SENSING_MACS = ("csma", "csma_802154")
-_ERROR_RATE_ONLY = ("mode", "lock_sinr_db", "capture_margin_db", "capture_window_s")
+_ERROR_RATE_ONLY = (
+    "mode", "lock_sinr_db", "chunks", "arrival_order", "cca_locked", "capture_margin_db",
+    "capture_window_s",
+)  # fmt: skip
 
 
 class _Selected:

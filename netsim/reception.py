@@ -178,6 +178,10 @@ class _LockingReception(Reception):
         super().__init__(config, distances_m, streams)
         n = self.n
         self.half_duplex = config.half_duplex
+        # 802.15.4: after its own frame a radio hears nothing for its Tx-to-Rx turnaround.
+        mac = config.mac
+        self.deaf_s = mac.rx_turnaround_s if mac.kind == "csma_802154" else 0.0
+        self.deaf_until = np.full(n, -np.inf)
         self.locked = np.zeros(n, dtype=bool)
         self.lock_ok = np.zeros(n, dtype=bool)
         self.lock_reason = np.zeros(n, dtype=np.int8)
@@ -193,6 +197,18 @@ class _LockingReception(Reception):
 
     def _start(self, a: int, frame: Frame) -> None:
         raise NotImplementedError
+
+    def _deaf(self, frame: Frame) -> np.ndarray:
+        """Nodes that cannot receive a frame starting now: on the air, or turning round."""
+        if self.deaf_s > 0.0:
+            return self.transmitting | (self.deaf_until > frame.start_s)
+        return self.transmitting
+
+    def _sent(self, frame: Frame) -> None:
+        """The sender's frame has left the air."""
+        self.transmitting[frame.sender] = False
+        if self.deaf_s > 0.0:
+            self.deaf_until[frame.sender] = frame.end_s + self.deaf_s
 
     def _settle(self, frame: Frame) -> np.ndarray:
         """Release the frame's receivers; return who kept it (reasons into status)."""
@@ -235,7 +251,7 @@ class UnitDiskReception(_LockingReception):
         status[a] = OK
         rest = recv
         if self.half_duplex:
-            hd = recv & self.transmitting
+            hd = recv & self._deaf(frame)
             status[hd] = HALF_DUPLEX
             rest = recv & ~hd
         busy = rest & (self.n_intf > 0)
@@ -255,7 +271,7 @@ class UnitDiskReception(_LockingReception):
 
     def end(self, frame: Frame) -> np.ndarray:
         """The frame ends: it stops interfering; its receivers keep it unless hit."""
-        self.transmitting[frame.sender] = False
+        self._sent(frame)
         self.n_intf[frame.intf] -= 1
         ok = self._settle(frame)
         self.locked[frame.lockable] = False
@@ -375,7 +391,7 @@ class SinrReception(_LockingReception):
         status[weak & ~recv] = RANGE
         rest = strong
         if self.half_duplex:
-            hd = strong & self.transmitting
+            hd = strong & self._deaf(frame)
             status[hd] = HALF_DUPLEX
             rest = strong & ~hd
         busy = rest & self.locked
@@ -413,7 +429,7 @@ class SinrReception(_LockingReception):
     def end(self, frame: Frame) -> np.ndarray:
         """The frame ends: interference drops; receivers keep it if its SINR held."""
         del self._on_air[frame]
-        self.transmitting[frame.sender] = False
+        self._sent(frame)
         if self._on_air:
             # Recomputed from the frames still on the air: no drift from adding
             # and subtracting powers.

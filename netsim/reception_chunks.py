@@ -32,9 +32,10 @@ SimPy). Received power, fading, sensitivity, half-duplex and carrier sense are t
 
 Known differences from ns-3 (each documented in docs/DESIGN.md): a SIGNAL field that
 fails does not free the receiver early (one draw at the end, with the same success
-probability); ns-3's LR-WPAN evaluates each chunk with the interference present at its
-end, so that an interferer starting and ending inside a frame is ignored there, while
-here every chunk sees its own interference.
+probability). ns-3's LR-WPAN evaluates each chunk with the interference present at its
+end, so that an interferer ending inside a chunk is ignored for it; here every chunk
+sees its own interference unless ``phy.chunks`` is ``starts_and_end``, which is ns-3's
+rule.
 """
 
 from __future__ import annotations
@@ -116,10 +117,18 @@ class ChunkedSinrReception(SinrReception):
         self.detection = phy.preamble_detection_dbm is not None
         self.pd_snr = db_to_linear(phy.preamble_detection_snr_db)
         self.lock_snr = None if phy.lock_sinr_db is None else db_to_linear(phy.lock_sinr_db)
+        # ns-3's LrWpanPhy closes a chunk only at a signal's start or its own frame's end.
+        self.chunks_at_starts = phy.chunks == "starts_and_end"
+        # ns-3's LrWpanPhy: its CCA is busy while it is locked onto a frame (BUSY_RX).
+        self.cca_locked = phy.cca_locked
         margin = phy.capture_margin_db
         self.capture = None if margin is None else db_to_linear(margin)
         self.capture_window_s = phy.capture_window_s
         self.lock_start = np.zeros(n)
+        # Frames that start at one instant reach a receiver nearest sender first.
+        self.nearest_first = phy.arrival_order == "distance"
+        self._dist = distances_m.copy() if self.nearest_first else None
+        self.lock_dist = np.zeros(n)
         self.chunk_start = np.zeros(n)
         self.log_success = np.zeros(n)
         self._pending: list[Frame] = []
@@ -135,6 +144,12 @@ class ChunkedSinrReception(SinrReception):
         super()._links(config, distances_m, streams)
         self._link_airtime_s = config.frame_airtime_s(LINK_PAYLOAD_BYTES + config.header_bytes)
         return self._reachable(self.power_mw)
+
+    def update_row(self, a: int, distances_m: np.ndarray) -> np.ndarray:  # noqa: D102
+        if self._dist is not None:
+            self._dist[a] = distances_m
+            self._dist[:, a] = distances_m
+        return super().update_row(a, distances_m)
 
     def _reachable(self, power: np.ndarray) -> np.ndarray:
         """Pairs whose mean power passes the floors and gets a 100-byte frame through."""
@@ -251,6 +266,8 @@ class ChunkedSinrReception(SinrReception):
         self.lock_ok[nodes] = True
         self.lock_sig[nodes] = frame.power[nodes]
         self.lock_start[nodes] = frame.start_s
+        if self._dist is not None:
+            self.lock_dist[nodes] = self._dist[frame.sender, nodes]
         self.chunk_start[nodes] = now
         self.log_success[nodes] = 0.0
         frame.lockable[nodes] = True
@@ -295,6 +312,12 @@ class ChunkedSinrReception(SinrReception):
             if self.locked[a] and self.lock_ok[a]:
                 self.lock_ok[a] = False
                 self.lock_reason[a] = HALF_DUPLEX
+            if self.nearest_first:
+                # Frames of this instant reach `a` after their flight time, when it is
+                # already on the air: it could take none of them.
+                for other in self._on_air:
+                    if other.start_s == now and other.status[a] in (COLLISION, SINR):
+                        other.status[a] = HALF_DUPLEX
             for other in self._pending:
                 if other.pending[a]:
                     other.pending[a] = False
@@ -309,7 +332,7 @@ class ChunkedSinrReception(SinrReception):
         status[weak & ~recv] = RANGE
         rest = strong & self.not_self[a]
         if self.half_duplex:
-            hd = rest & self.transmitting
+            hd = rest & self._deaf(frame)
             status[hd] = HALF_DUPLEX
             rest &= ~hd
         frame.status = status
@@ -318,6 +341,8 @@ class ChunkedSinrReception(SinrReception):
         frame.pending = np.zeros(self.n, dtype=bool)
         if self.capture is not None:
             self._capture(frame, rest, now)
+        if self.nearest_first:
+            self._arrives_first(frame, rest, now)
         busy = rest & self.locked
         status[busy] = COLLISION
         cand = rest & ~self.locked
@@ -328,15 +353,40 @@ class ChunkedSinrReception(SinrReception):
             self._pending.append(frame)
         else:
             if self.lock_snr is not None:
-                snr = power / (th.noise_mw + np.maximum(self.interference - power, 0.0))
+                before = self.interference - power
+                if self.nearest_first:
+                    before = before - self._later_at_instant(a, now)
+                snr = power / (th.noise_mw + np.maximum(before, 0.0))
                 low = cand & ~(snr > self.lock_snr)
                 status[low] = SINR
                 cand &= ~low
             self._lock(frame, cand, now)
         detect = power >= th.cca_mw
+        if self.cca_locked:
+            detect |= frame.lockable
         detect[a] = True
         frame.detect = detect
         self._on_air[frame] = None
+
+    def _arrives_first(self, frame: Frame, rest: np.ndarray, now: float) -> None:
+        """A frame that started this instant from a nearer sender arrives first.
+
+        Receivers locked this very instant onto a frame from a farther sender (ns-3:
+        it would arrive a few nanoseconds later) drop that one and are free for this.
+        """
+        assert self._dist is not None
+        switch = rest & self.locked & (self.lock_start == now)
+        switch &= self._dist[frame.sender] < self.lock_dist
+        self._release(switch)
+
+    def _later_at_instant(self, a: int, now: float) -> np.ndarray:
+        """Per receiver, the power of frames started this instant by farther senders."""
+        assert self._dist is not None
+        later = np.zeros(self.n)
+        for other in self._on_air:
+            if other.start_s == now:
+                later += np.where(self._dist[other.sender] > self._dist[a], other.power, 0.0)
+        return later
 
     def _capture(self, frame: Frame, rest: np.ndarray, now: float) -> None:
         """A much stronger frame early in a locked one takes the receiver over."""
@@ -345,9 +395,12 @@ class ChunkedSinrReception(SinrReception):
             return
         early = now <= self.lock_start + self.capture_window_s
         switch = locked & early & (frame.power > self.lock_sig * self.capture)
+        self._release(switch)
+
+    def _release(self, switch: np.ndarray) -> None:
+        """Receivers in `switch` leave the frame they were locked onto: a collision there."""
         if not switch.any():
             return
-        # The frames these receivers were locked onto lose them.
         for old in self._on_air:
             lost = old.lockable & switch
             old.lockable &= ~lost
@@ -358,13 +411,13 @@ class ChunkedSinrReception(SinrReception):
         """The frame ends: its receivers draw against the product of its chunks."""
         now = frame.end_s
         self._resolve(now)
-        self._close_chunks(now, frame.power > 0.0)
+        self._close_chunks(now, frame.lockable if self.chunks_at_starts else frame.power > 0.0)
         if frame in self._pending:
             self._pending.remove(frame)
             frame.status[frame.pending] = SINR
             frame.pending[:] = False
         del self._on_air[frame]
-        self.transmitting[frame.sender] = False
+        self._sent(frame)
         if self._on_air:
             self.interference = np.sum([f.power for f in self._on_air], axis=0)
         else:

@@ -4,7 +4,9 @@ Runs the ``channel-ns3-*`` scenarios (resuming what is stored under ``--results`
 writes ``docs/ns3-crosscheck/REPORT.md`` and its figure: per scenario, backend and
 protocol, the runs that agreed (Wilson interval) and means with 95% t intervals of
 rounds, frames, delivery ratio (receptions over every receiver of every frame:
-``receptions / (frames (N_a - 1))``), drops by reason and wall time per run; then, per
+``receptions / (transmissions (N_a - 1))``: messages delivered over every receiver of
+every message that went on the air; over 802.11 a message is one frame, over 802.15.4 it
+may be several), drops by reason and wall time per run; then, per
 world (the same replicate on both backends), the paired difference ns-3 minus netsim
 with its 95% t interval.
 
@@ -29,14 +31,15 @@ from edcbba.api import run_scenario  # noqa: E402
 from edcbba.compare import mean_interval  # noqa: E402
 
 SCENARIOS = ("channel-ns3-wifi", "channel-ns3-async", "channel-ns3-sync",
-             "channel-ns3-sync-default")  # fmt: skip
+             "channel-ns3-sync-default", "channel-ns3-wpan", "channel-ns3-wpan-async")  # fmt: skip
 ROOT = Path(__file__).parents[1]
 #: Means per cell, in the table's order.
 MEASURES = ("rounds", "convergence_time_s", "frames_total", "delivery_ratio",
-            "drops_collision", "drops_half_duplex", "drops_sensitivity", "drops_sinr",
+            "drops_collision", "drops_half_duplex", "drops_sinr", "drops_mac_give_up",
             "wall_time_s")  # fmt: skip
 #: Paired ns-3 - netsim differences per world.
-PAIRED = ("rounds", "frames_total", "delivery_ratio", "drops_collision", "drops_sinr")
+PAIRED = ("rounds", "frames_total", "delivery_ratio", "drops_collision", "drops_half_duplex",
+          "drops_sinr", "drops_mac_give_up")  # fmt: skip
 
 
 def load(results: Path) -> pd.DataFrame:
@@ -50,7 +53,7 @@ def load(results: Path) -> pd.DataFrame:
             runs["channel.backend"] = "netsim (default DCF)"
         others = runs["n_agents"].astype(float) - 1.0
         runs["delivery_ratio"] = runs["receptions"].astype(float) / (
-            runs["frames_total"].astype(float) * others
+            runs["transmissions"].astype(float) * others
         )
         frames.append(runs)
     return pd.concat(frames, ignore_index=True)
@@ -157,8 +160,11 @@ def main() -> None:
         "",
         f"{len(runs)} runs of the `channel-ns3-*` scenarios (`python -m studies.ns3_crosscheck`). "
         "Per cell: runs agreed with their 95% Wilson interval; means ± 95% t half-widths. "
-        "`delivery_ratio` = receptions / (frames_total (N_a - 1)); frames count every "
-        "transmission (README glossary); `wall_time_s` is one run on one worker.",
+        "`delivery_ratio` = receptions / (transmissions (N_a - 1)): messages delivered over "
+        "every receiver of every message that went on the air (over 802.11 a message is "
+        "one frame; over 802.15.4 it may be several); frames count every transmission "
+        "on the air, fragments included (README glossary); `wall_time_s` is one run on "
+        "one worker.",
         "",
         markdown_table(cells(runs)),
         "",

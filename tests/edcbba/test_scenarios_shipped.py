@@ -9,6 +9,7 @@ import pytest
 from edcbba.experiment import expand
 from edcbba.run import run_one
 from edcbba.scenario import load_scenario
+from tests.ns3_available import ns3_missing
 
 SCENARIOS = sorted((Path(__file__).parents[2] / "scenarios").glob("*.yaml"))
 
@@ -17,22 +18,12 @@ def test_there_are_scenarios():
     assert any(p.name == "quick.yaml" for p in SCENARIOS)
 
 
-def _ns3_missing() -> str | None:
-    from netsim.ns3 import Ns3Unavailable, bridge_binary
-
-    try:
-        bridge_binary()
-    except Ns3Unavailable as exc:
-        return str(exc)
-    return None
-
-
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
 def test_scenario_runs_briefly(path):
     scenario, _ = load_scenario(path)
     specs = expand(scenario)
     if any(spec.scenario.channel_config.backend == "ns3" for spec in specs):
-        missing = _ns3_missing()
+        missing = ns3_missing()
         if missing is not None:
             pytest.skip(f"ns-3 absent: {missing}")
     for spec in (specs[0], specs[-1]):

@@ -12,20 +12,9 @@ import simpy
 
 from netsim import ChannelConfigError, Medium, channel_config_from_mapping
 from netsim.ns3 import INSTALL, Ns3Medium, Ns3Unavailable, bridge_binary
+from tests.ns3_available import needs_ns3
 
 WIFI = {"preset": "wifi-6mbps", "backend": "ns3", "mac": {"post_backoff": True, "sense_delay_s": 4e-6}}
-
-
-def _ns3_ready() -> str | None:
-    try:
-        bridge_binary()
-    except Ns3Unavailable as exc:
-        return str(exc)
-    return None
-
-
-NS3_MISSING = _ns3_ready()
-needs_ns3 = pytest.mark.skipif(NS3_MISSING is not None, reason=f"ns-3 absent: {NS3_MISSING}")
 
 
 @pytest.mark.parametrize(
@@ -81,13 +70,15 @@ def test_one_frame_arrives_after_access_airtime_and_flight_where_ns3_delivers_it
     env.run(until=0.01)
     medium.close()
     (delivery,) = got
-    assert delivery.payload == "hello" and delivery.sender == 0 and delivery.sent_s == 0.0
+    assert delivery.payload == "hello" and delivery.sender == 0
     counts = medium.counts()
     airtime = 208e-6  # 20 us preamble + ceil((136 * 8 + 22) / 24) symbols of 4 us
     assert counts["airtime_s"] == pytest.approx(airtime, abs=1e-9)
     # DCF access (DIFS and the initial backoff), the airtime, then 10 m of flight.
     access = delivery.arrival_s - airtime - 10 / 299792458
     assert 34e-6 - 1e-9 <= access <= 34e-6 + 15 * 9e-6 + 1e-9
+    # Sent when its frame started, as netsim has it.
+    assert delivery.sent_s == pytest.approx(access, abs=1e-9)
     assert counts["frames"] == 1 and counts["bytes_sent"] == 136
     assert counts["receptions"] == 1
     # The node at 300 m: below the sensitivity, which YANS does not deliver at all.

@@ -14,6 +14,7 @@ import simpy
 from netsim import Medium, channel_config_from_mapping
 from netsim.error_rate import MODES, chunk_success
 from netsim.phy import mean_rx_power_mw
+from netsim.radio import COLLISION, HALF_DUPLEX
 from netsim.topology import pairwise_distances
 
 SIGMAS = 4.0
@@ -192,3 +193,73 @@ def test_lr_wpan_locks_above_minus_5_db_only():
     expected = float(chunk_success("oqpsk", MODES["oqpsk-250kbps"], snr, math.ceil(frame_s * 250e3)))
     assert got.count(2) == 0
     assert abs(got.count(0) / 200 - expected) <= band(expected, 200), (got.count(0), expected)
+
+
+# ns-3 3.37's LR-WPAN receiver (preset 802.15.4-ns3), frame by frame --------------------
+
+WPAN_NS3 = {"preset": "802.15.4-ns3"}
+
+
+def _wpan_reception(positions, phy=None, mac=None):
+    from netsim.reception import Frame
+    from netsim.reception_chunks import reception_class
+
+    mapping = {**WPAN_NS3, "phy": phy or {}, "mac": mac or {}}
+    config = channel_config_from_mapping(mapping)
+    distances = pairwise_distances(np.asarray(positions, float))
+    n = len(positions)
+    reception = reception_class(config)(config, distances, np.random.default_rng(0).spawn(3 * n + 1))
+
+    def frame(sender, start_s, size_bytes):
+        f = Frame(sender, None, np.ones(n, dtype=bool))
+        f.start_s = start_s
+        f.end_s = start_s + config.frame_airtime_s(size_bytes + config.header_bytes)
+        reception.start(f)
+        return f
+
+    return reception, frame
+
+
+@pytest.mark.parametrize(("chunks", "received"), [("every_change", False), ("starts_and_end", True)])
+def test_an_interferer_inside_a_frame_counts_only_where_every_change_closes_a_chunk(
+    chunks, received
+):
+    # R at 0 is locked onto A (10 m, SNR 37 dB); B, 3 m from R and 15.7 dB stronger,
+    # starts and ends inside A. Every change: the chunk under B is at -15.7 dB, where
+    # O-QPSK is a coin toss per bit. ns-3's rule: that chunk closes at A's end, when B
+    # is gone, so B does not count.
+    reception, frame = _wpan_reception([[-10, 0], [0, 0], [3, 0]], phy={"chunks": chunks})
+    a = frame(0, 0.0, 100)
+    b = frame(2, 1e-3, 10)
+    assert b.end_s < a.end_s
+    reception.end(b)
+    assert bool(reception.end(a)[1]) is received
+
+
+@pytest.mark.parametrize("order", ["sender", "distance"])
+def test_frames_starting_together_reach_a_receiver_nearest_sender_first(order):
+    # A (10 m from R) starts first in the model's order, B (5 m, 9 dB stronger) in the
+    # same instant; in ns-3 B arrives 17 ns earlier and R locks onto it.
+    reception, frame = _wpan_reception([[-10, 0], [0, 0], [5, 0]], phy={"arrival_order": order})
+    a = frame(0, 0.0, 50)
+    b = frame(2, 0.0, 50)
+    ok_a, ok_b = reception.end(a), reception.end(b)
+    if order == "distance":
+        assert ok_b[1] and not ok_a[1]
+        assert a.status[1] == COLLISION
+    else:
+        # R locked onto A, at -9 dB SINR for all of it; B found R busy.
+        assert not ok_a[1] and not ok_b[1]
+        assert b.status[1] == COLLISION
+
+
+@pytest.mark.parametrize(("gap_s", "deaf"), [(100e-6, True), (200e-6, False)])
+def test_after_its_own_frame_a_radio_is_deaf_for_the_turnaround(gap_s, deaf):
+    reception, frame = _wpan_reception([[0, 0], [10, 0]])
+    a = frame(0, 0.0, 50)
+    reception.end(a)
+    b = frame(1, a.end_s + gap_s, 50)  # 192 us turnaround at node 0
+    ok = reception.end(b)
+    assert bool(ok[0]) is not deaf
+    if deaf:
+        assert b.status[0] == HALF_DUPLEX
