@@ -35,7 +35,9 @@ def main() -> None:
     parser.add_argument("--protocol", default="cbba")
     parser.add_argument("--top", type=int, default=15)
     args = parser.parse_args()
-    text = SCENARIO.format(side=100, agents=args.agents, tasks=args.tasks, protocol=args.protocol)
+    # The paper's 100 m square, or the growth layout's 2 N_a m for larger teams.
+    side = max(100, 2 * args.agents)
+    text = SCENARIO.format(side=side, agents=args.agents, tasks=args.tasks, protocol=args.protocol)
     spec = RunSpec(parse_scenario(text), 0)
     run_one(spec)  # warm up imports and caches
     profiler = cProfile.Profile()

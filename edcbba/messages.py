@@ -69,6 +69,20 @@ def state_digest(bids: np.ndarray, winners: np.ndarray) -> int:
     return int.from_bytes(h.digest(), "little")
 
 
+def row_digests(bids: np.ndarray, winners: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """128-bit hashes of the (y, z) rows ``rows`` of the team's arrays: (len(rows), 2) uint64.
+
+    Equal rows hash equal; two different rows collide with probability 2^-128, so the
+    consensus phase takes equal hashes for equal views (`edcbba.sync.apply_broadcasts`).
+    """
+    out = np.empty((len(rows), 2), dtype=np.uint64)
+    for n, row in enumerate(rows.tolist()):
+        h = hashlib.blake2b(bids[row].tobytes(), digest_size=16)
+        h.update(winners[row].tobytes())
+        out[n] = np.frombuffer(h.digest(), dtype=np.uint64)
+    return out
+
+
 def encode_digest(sender: int, digest: int) -> bytes:
     """Serialise a digest beacon: kind u8, sender u16, the 64-bit hash."""
     return _DIGEST.pack(KIND_DIGEST, sender, digest)

@@ -66,6 +66,8 @@ class RunContext:
             default): not called.
         channel_counts: the channel's counters so far (`netsim.Channel.counts`); the
             driver reads them at the moment of agreement. None: no channel counters.
+        broadcasts: the medium's `netsim.Medium.collect_broadcasts`, where it has one:
+            the sync driver may switch the medium to whole broadcasts with it.
     """
 
     env: simpy.Environment
@@ -81,6 +83,7 @@ class RunContext:
     frame_s: float = 0.0
     on_round: Callable[[int, TeamState], None] | None = None
     channel_counts: Callable[[], Mapping[str, float | int]] | None = None
+    broadcasts: Callable[[], Callable[[], list] | None] | None = None
 
 
 @dataclass

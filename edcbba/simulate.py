@@ -120,6 +120,7 @@ def _drive(algo, channel, world, mission, team_score, env, medium, observer, on_
         frame_s=medium.airtime_s(sizes.full) + channel.range_m / channel.propagation_speed_mps,
         on_round=on_round,
         channel_counts=medium.counts,
+        broadcasts=getattr(medium, "collect_broadcasts", None),
     )
     if mission is None:
         log = DRIVERS[algo.mode](ctx)

@@ -28,7 +28,8 @@ from edcbba.core.state import TeamState
 from edcbba.messages import DigestMessage, StateMessage, stack_states, state_digest
 from edcbba.outcome import RoundLog, RunContext, RunLog, Sent, Termination
 from edcbba.protocols import Observation, Send
-from edcbba.protocols.features import SyncFeatures
+from edcbba.protocols.features import NoEvidence, NoPruning, SyncFeatures
+from edcbba.sync_bulk import BulkArrivals, apply_broadcasts
 from netsim import Delivery
 
 __all__ = ["SyncMonitor", "apply_arrived", "run_sync"]
@@ -151,11 +152,17 @@ class _Heard:
 
 
 def _consensus_phase(
-    ctx: RunContext, features: SyncFeatures, round_index: int, absent: np.ndarray | None = None
+    ctx: RunContext,
+    features: SyncFeatures,
+    round_index: int,
+    absent: np.ndarray | None = None,
+    bulk: BulkArrivals | None = None,
 ) -> _Heard:
     """Apply what arrived since the last round; which agents' views moved.
 
-    ``absent`` (mission mode): agents whose arrivals are discarded unread.
+    ``absent`` (mission mode): agents whose arrivals are discarded unread. ``bulk``:
+    read the medium's whole broadcasts instead of the radios' deliveries (the same
+    result; see `edcbba.sync_bulk`).
     """
     team = ctx.team
     n_agents = len(team.agents)
@@ -168,6 +175,14 @@ def _consensus_phase(
             [[] for _ in range(n_agents)],
         )  # fmt: skip
     bids_before, winners_before = team.winning_bids.copy(), team.winners.copy()
+    if bulk is not None:
+        heard_digests = apply_broadcasts(team, bulk.take(), bulk, features.break_ties)
+        dirty = np.any(team.winning_bids != bids_before, axis=1) | np.any(
+            team.winners != winners_before, axis=1
+        )
+        nothing: list[list[Delivery]] = [[] for _ in range(n_agents)]
+        stale = np.zeros(n_agents, dtype=bool)
+        return _Heard(stale, heard_digests, None, dirty, nothing, nothing)
     arrived = [radio.take_arrived() for radio in ctx.radios]
     if absent is not None:
         arrived = [[] if absent[i] else a for i, a in enumerate(arrived)]
@@ -322,13 +337,20 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
     features = protocol.sync_features(len(team.agents))
     states = [protocol.new_state() for _ in team.agents]
     last = (team.winning_bids.copy(), team.winners.copy())
+    bulk = _bulk_reader(ctx, features)
     round_index = 0
     while True:
-        heard = _consensus_phase(ctx, features, round_index)
+        heard = _consensus_phase(ctx, features, round_index, bulk=bulk)
         # Bundle building depends only on y, z and the bundle: unchanged, it adds nothing.
-        for i in np.flatnonzero(heard.dirty):
+        dirty = np.flatnonzero(heard.dirty)
+        for i in dirty:
             build_bundle(team.agents[i], ctx.score, ctx.bundle_size)
         seen, last = _observe(team, features, heard, last, round_index)
+        if bulk is not None:
+            # Every row consensus or a bundle changed (a row changed and changed back
+            # keeps its hash).
+            bulk.refresh(team, dirty)
+            bulk.sent(last[0])
         if ctx.on_round is not None:
             ctx.on_round(round_index, team)
         if monitor.close_round(int(np.count_nonzero(seen.changed))):
@@ -337,6 +359,23 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
         monitor.count_sent(*sent[:3])
         yield ctx.env.timeout(ctx.round_s)
         round_index += 1
+
+
+def _bulk_reader(ctx: RunContext, features: SyncFeatures) -> BulkArrivals | None:
+    """Whole broadcasts, where the medium offers them and the protocol needs no delivery.
+
+    Stale evidence, relay pruning and overhearing read each delivery; plain CBBA and
+    ED-CBBA (with or without the tie-break) read only the states.
+    """
+    plain = (
+        type(features.evidence) is NoEvidence
+        and type(features.pruning) is NoPruning
+        and not features.overhears
+    )
+    if not plain or ctx.broadcasts is None:
+        return None
+    take = ctx.broadcasts()
+    return None if take is None else BulkArrivals.start(take, ctx.team)
 
 
 def run_sync(ctx: RunContext) -> RunLog:

@@ -24,10 +24,12 @@ from netsim.config import (
 )
 from netsim.interface import Channel, Port
 from netsim.medium import ChannelCounters, Delivery, Medium, Radio
+from netsim.radio import Broadcast
 from netsim.trace import FrameTrace, NoTrace
 
 __all__ = [
     "PRESETS",
+    "Broadcast",
     "Channel",
     "ChannelConfig",
     "ChannelConfigError",

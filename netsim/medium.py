@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 import operator
+from collections.abc import Callable
 
 import networkx as nx
 import numpy as np
@@ -50,7 +51,7 @@ import simpy
 from netsim.config import ChannelConfig
 from netsim.loss import LOSSES
 from netsim.mobility import Mobility
-from netsim.radio import ChannelCounters, Delivery, Meter, Radio, Transmitter
+from netsim.radio import Broadcast, ChannelCounters, Delivery, Meter, Radio, Transmitter
 from netsim.reception_chunks import reception_class
 from netsim.topology import Topology, pairwise_distances, validated_positions
 from netsim.trace import NoTrace, Observer
@@ -302,6 +303,35 @@ class Medium:
         if not 0 <= node < self.n_nodes:
             raise ValueError(f"node={node} is outside the allowed range [0, {self.n_nodes - 1}]")
         return node
+
+    def collect_broadcasts(self) -> Callable[[], list[Broadcast]] | None:
+        """From now on, keep each message whole for a reader instead of the radios' inboxes.
+
+        Offered on the default level (ideal reception, no MAC) without a trace: a
+        message then costs one `Broadcast` record, not one `Delivery` per receiver,
+        and no radio's inbox or arrival event sees it. For a reader that drains every
+        radio at the same instants anyway (the sync driver).
+
+        Returns:
+            The function that returns, and forgets, the broadcasts delivered since
+            its last call, in delivery order; or None where this is not offered
+            (then nothing changes).
+        """
+        transmitter = self._transmitter
+        if not isinstance(transmitter, DirectTransmitter) or not isinstance(self.observer, NoTrace):
+            return None
+        self._broadcasts: list[Broadcast] = []
+        transmitter.bulk = self._deliver_bulk
+        return self._take_broadcasts
+
+    def _take_broadcasts(self) -> list[Broadcast]:
+        taken, self._broadcasts = self._broadcasts, []
+        return taken
+
+    def _deliver_bulk(self, event: simpy.Event) -> None:
+        broadcast: Broadcast = event.value
+        self._broadcasts.append(broadcast)
+        self.counters.receptions += int(broadcast.receivers.size)
 
     def _deliver(self, event: simpy.Event) -> None:
         deliveries: list[Delivery] = event.value

@@ -70,6 +70,30 @@ class Delivery(NamedTuple):
     arrival_s: float
 
 
+class Broadcast(NamedTuple):
+    """One message as every receiver that got it got it: a `Delivery` per receiver, folded.
+
+    `netsim.medium.Medium.collect_broadcasts` hands these out instead of filling the
+    radios' inboxes (one record per message instead of one object per receiver).
+
+    Attributes:
+        sender: Id of the transmitting node.
+        payload: The message.
+        size_bytes: Its size.
+        sent_s: When its first frame started.
+        receivers: (R,) the nodes that received it, in the order their deliveries
+            would have been made.
+        arrivals_s: (R,) each receiver's `Delivery.arrival_s`.
+    """
+
+    sender: int
+    payload: object
+    size_bytes: int
+    sent_s: float
+    receivers: np.ndarray
+    arrivals_s: np.ndarray
+
+
 def make_deliveries(
     sender: int,
     receivers: list[int],

@@ -22,7 +22,7 @@ import simpy
 from simpy.core import URGENT
 
 from netsim.mac import MACS, DcfPostBackoff
-from netsim.radio import check_size, make_deliveries
+from netsim.radio import Broadcast, check_size, make_deliveries
 from netsim.reception import Frame
 
 if TYPE_CHECKING:
@@ -61,6 +61,9 @@ class DirectTransmitter:
         self._observer = observer
         self._before_frame = before_frame
         self._tx_end_s = [0.0] * topology.n_nodes
+        #: When set (`netsim.medium.Medium.collect_broadcasts`): the callback a frame's end
+        #: hands one `Broadcast` to, instead of a list of deliveries to ``deliver``.
+        self.bulk: Deliver | None = None
 
     def send(self, sender: int, payload: object, size_bytes: int) -> None:
         """Put one frame of `sender` on the air now."""
@@ -94,12 +97,21 @@ class DirectTransmitter:
         # airtime + delay is summed first so that, for the farthest receiver,
         # arrival_s equals the event time SimPy computes (now + delay) bit for bit.
         delays_s = topology.distances_m[sender, receivers] / self.config.propagation_speed_mps
-        arrivals = (now + (airtime + delays_s)).tolist()
-        deliveries = make_deliveries(sender, receivers.tolist(), payload, size, now, arrivals)
         # One event per frame, at the end of the frame at its farthest neighbour.
         # Nearer receivers get their frame in the same instant; their Delivery still
         # carries its own exact arrival_s (the gap is at most range_m / c).
-        frame_end = self.env.timeout(airtime + topology.max_delay_s[sender], value=deliveries)
+        end_s = airtime + topology.max_delay_s[sender]
+        if self.bulk is not None:
+            arrivals_s = now + (airtime + delays_s)
+            frame_end = self.env.timeout(
+                end_s, value=Broadcast(sender, payload, size, now, receivers, arrivals_s)
+            )
+            frame_end.callbacks.append(self.bulk)
+            observer.finished(index, frame_end)
+            return
+        arrivals = (now + (airtime + delays_s)).tolist()
+        deliveries = make_deliveries(sender, receivers.tolist(), payload, size, now, arrivals)
+        frame_end = self.env.timeout(end_s, value=deliveries)
         frame_end.callbacks.append(self._deliver)
         observer.finished(index, frame_end)
 

@@ -1,0 +1,176 @@
+"""The sync consensus phase on whole broadcasts: the cost of a round grows with what changed.
+
+`edcbba.sync.apply_arrived` applies each agent's deliveries of a round in sender order,
+batched over receivers: step q applies every agent's q-th message. Here the same steps
+run on the medium's `netsim.Broadcast` records (`netsim.Medium.collect_broadcasts`), so
+no `Delivery` object is made per receiver, and a message whose (y, z) equals the
+receiver's own (y, z) skips Table 1: on equal views every entry leaves or updates to the
+same value, so only its timestamps are merged. The views are compared by 128-bit row
+hashes (`edcbba.messages.row_digests`), kept for the team's current rows and for every
+snapshot the team sends, so the test is O(1) per message and a row is hashed only when
+it changes. The result is the same computation as `apply_arrived`: every test compares
+the runs row for row.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from edcbba.core.bundle import release_outbid
+from edcbba.core.consensus import apply_messages_batch
+from edcbba.core.state import TeamState
+from edcbba.messages import DigestMessage, StateMessage, row_digests
+from netsim import Broadcast
+
+__all__ = ["BulkArrivals", "apply_broadcasts"]
+
+#: Snapshots whose row hashes are kept (a message is applied within a round or two).
+KEPT_SNAPSHOTS = 4
+
+
+@dataclass
+class BulkArrivals:
+    """The sync driver's reader of whole broadcasts, and the row hashes it compares.
+
+    Attributes:
+        take: the medium's function returning the broadcasts delivered since its last call.
+        digests: (N_a, 2) hashes of the team's current (y, z) rows.
+        snapshots: per snapshot sent (keyed by the id of its y array, which it keeps
+            alive), the hashes of its rows; the last `KEPT_SNAPSHOTS` only.
+    """
+
+    take: Callable[[], list[Broadcast]]
+    digests: np.ndarray
+    snapshots: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+
+    @classmethod
+    def start(cls, take: Callable[[], list[Broadcast]], team: TeamState) -> BulkArrivals:
+        """Hash every row of the team once."""
+        rows = np.arange(len(team.agents))
+        return cls(take, row_digests(team.winning_bids, team.winners, rows))
+
+    def refresh(self, team: TeamState, rows: np.ndarray) -> None:
+        """Rows ``rows`` of the team changed: hash them again."""
+        if len(rows):
+            self.digests[rows] = row_digests(team.winning_bids, team.winners, np.asarray(rows))
+
+    def sent(self, bids: np.ndarray) -> None:
+        """The team's current rows became the snapshot whose y array is ``bids``."""
+        key = id(bids)
+        if key not in self.snapshots:
+            self.snapshots[key] = (bids, self.digests.copy())
+            while len(self.snapshots) > KEPT_SNAPSHOTS:
+                del self.snapshots[next(iter(self.snapshots))]
+
+    def of_snapshot(self, snapshot: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+        """The row hashes of a snapshot (hashed now if it is no longer kept)."""
+        kept = self.snapshots.get(id(snapshot[0]))
+        if kept is not None and kept[0] is snapshot[0]:
+            return kept[1]
+        rows = np.arange(snapshot[0].shape[0])
+        return row_digests(snapshot[0], snapshot[1], rows)
+
+
+def apply_broadcasts(
+    team: TeamState,
+    broadcasts: Sequence[Broadcast],
+    bulk: BulkArrivals,
+    break_ties: bool = False,
+) -> list[list[DigestMessage]]:
+    """Consensus phase on a round's broadcasts, as `edcbba.sync.apply_arrived` on deliveries.
+
+    Each receiver's full messages are applied in (sender, send time) order, the order
+    `netsim.Radio.take_arrived` gives; step q applies every receiver's q-th message at
+    once, then releases what the receivers it changed were outbid on. A receiver
+    changed in an earlier step is not compared again this round (its hash is out of
+    date; the table decides, to the same result): the caller re-hashes the rows that
+    changed once the round's bundles are built (`BulkArrivals.refresh`).
+
+    Returns:
+        Per agent, the digest beacons it heard (in the same order).
+    """
+    n_agents = len(team.agents)
+    digests: list[list[DigestMessage]] = [[] for _ in range(n_agents)]
+    full = []
+    for b in broadcasts:
+        if isinstance(b.payload, StateMessage):
+            full.append(b)
+        elif isinstance(b.payload, DigestMessage):
+            for receiver in b.receivers.tolist():
+                digests[receiver].append(b.payload)
+    if not full:
+        return digests
+    sizes = np.fromiter((b.receivers.size for b in full), dtype=np.int64, count=len(full))
+    receivers = np.concatenate([b.receivers for b in full]).astype(np.int64, copy=False)
+    which = np.repeat(np.arange(len(full)), sizes)
+    senders = np.repeat(np.fromiter((b.sender for b in full), np.int64, len(full)), sizes)
+    sent_s = np.repeat(np.fromiter((b.sent_s for b in full), np.float64, len(full)), sizes)
+    arrivals_s = np.concatenate([b.arrivals_s for b in full])
+    # Per receiver, by sender then send time; ties keep delivery order (a stable sort).
+    order = np.lexsort((sent_s, senders, receivers))
+    sorted_receivers = receivers[order]
+    first = np.flatnonzero(np.r_[True, sorted_receivers[1:] != sorted_receivers[:-1]])
+    counts = np.diff(np.r_[first, sorted_receivers.size])
+    rank = np.arange(sorted_receivers.size) - np.repeat(first, counts)
+    by_step = order[np.argsort(rank, kind="stable")]
+    step_sizes = np.bincount(rank)
+
+    snapshots = [b.payload.snapshot for b in full]
+    groups: dict[int, int] = {}
+    group_of = np.fromiter((groups.setdefault(id(s[0]), len(groups)) for s in snapshots),
+                           np.int64, len(full))  # fmt: skip
+    distinct = [snapshots[n] for n in np.unique(group_of, return_index=True)[1].tolist()]
+    pair_group = group_of[which]
+    # Each message's sender row hash, in its snapshot: one gather per snapshot.
+    sender_hash = np.empty((receivers.size, 2), dtype=np.uint64)
+    for g, snapshot in enumerate(distinct):
+        mine = pair_group == g if len(distinct) > 1 else slice(None)
+        sender_hash[mine] = bulk.of_snapshot(snapshot)[senders[mine]]
+
+    changed = np.zeros(n_agents, dtype=bool)
+    start = 0
+    for size in step_sizes.tolist():
+        pairs = by_step[start : start + size]
+        start += size
+        step_receivers = receivers[pairs]
+        same = np.all(bulk.digests[step_receivers] == sender_hash[pairs], axis=1)
+        same &= ~changed[step_receivers]
+        touched = []
+        for g, (bids_s, winners_s, stamps_s) in enumerate(distinct):
+            mine = pair_group[pairs] == g if len(distinct) > 1 else True
+            differ = pairs[mine & ~same]
+            if differ.size:
+                k = senders[differ]
+                touched.append(apply_messages_batch(
+                    team.winning_bids, team.winners, team.timestamps, receivers[differ], k,
+                    bids_s[k], winners_s[k], stamps_s[k], arrivals_s[differ], break_ties,
+                ))  # fmt: skip
+            equal = pairs[mine & same]
+            if equal.size:
+                k = senders[equal]
+                _merge_timestamps(team.timestamps, receivers[equal], k, stamps_s[k],
+                                  arrivals_s[equal])  # fmt: skip
+        for moved in touched:
+            for receiver in moved.tolist():
+                release_outbid(team.agents[receiver])
+            changed[moved] = True
+    return digests
+
+
+def _merge_timestamps(
+    stamps: np.ndarray,
+    receivers: np.ndarray,
+    senders: np.ndarray,
+    stamps_k: np.ndarray,
+    received_s: np.ndarray,
+) -> None:
+    """The timestamp half of `apply_messages_batch`, for messages that change no entry."""
+    stamps_i = stamps[receivers]
+    batch = np.arange(receivers.shape[0])
+    merged = np.maximum(stamps_i, stamps_k)
+    merged[batch, receivers] = stamps_i[batch, receivers]
+    merged[batch, senders] = received_s
+    stamps[receivers] = merged

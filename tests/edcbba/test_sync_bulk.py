@@ -1,0 +1,104 @@
+"""The sync consensus phase on whole broadcasts is the same computation as on deliveries.
+
+`edcbba.sync_bulk` reads the medium's `Broadcast` records and skips Table 1 where the
+sender's view equals the receiver's; every run here is made twice, once that way and
+once with the medium's per-receiver deliveries (the path every other level takes), and
+must match row for row: the round log, every agent's final view and timestamps.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from edcbba.experiment import expand
+from edcbba.scenario import parse_scenario
+from edcbba.simulate import simulate
+from netsim import Medium
+
+WORLD = """
+name: bulk
+seed: {seed}
+world:
+  area_m: [{side}, {side}]
+  agents: {{count: {agents}, placement: {placement}{mobility}}}
+  tasks: {{count: {tasks}}}
+algorithm: {{protocol: {protocol}, bundle_size: {k}, termination: quiet, max_rounds: 400}}
+channel: {{range_m: {range_m}, loss: {loss}}}
+"""
+
+
+def _both(monkeypatch, text):
+    import edcbba.sync as sync
+
+    spec = expand(parse_scenario(text))[0]
+    calls = []
+    real = sync.apply_broadcasts
+    with monkeypatch.context() as m:
+        m.setattr(sync, "apply_broadcasts", lambda *a, **k: calls.append(1) or real(*a, **k))
+        bulk = simulate(spec)
+    assert calls, "the run did not read whole broadcasts"
+    with monkeypatch.context() as m:
+        m.setattr(Medium, "collect_broadcasts", lambda self: None)
+        plain = simulate(spec)
+    return bulk, plain
+
+
+def _same(bulk, plain):
+    assert bulk.log == plain.log
+    assert bulk.channel == plain.channel
+    for a, b in zip(bulk.states, plain.states, strict=True):
+        np.testing.assert_array_equal(a.winning_bids, b.winning_bids)
+        np.testing.assert_array_equal(a.winners, b.winners)
+        np.testing.assert_array_equal(a.timestamps, b.timestamps)
+        assert a.bundle == b.bundle and a.path == b.path
+
+
+@pytest.mark.parametrize("protocol", ["cbba", "ed-cbba"])
+@pytest.mark.parametrize(
+    ("seed", "agents", "tasks", "placement", "range_m", "k"),
+    [(1, 30, 60, "chained", 10, 5), (2, 12, 40, "uniform", 40, 3), (3, 40, 20, "chained", 15, 2)],
+)
+def test_whole_broadcasts_give_the_runs_of_deliveries(
+    monkeypatch, protocol, seed, agents, tasks, placement, range_m, k
+):
+    if placement == "chained":
+        placement += ", link_range_m: 10"
+    text = WORLD.format(seed=seed, side=2 * agents, agents=agents, tasks=tasks,
+                        placement=placement, range_m=range_m, k=k, protocol=protocol,
+                        loss="{model: none}", mobility="")  # fmt: skip
+    bulk, plain = _both(monkeypatch, text)
+    _same(bulk, plain)
+    assert bulk.log.total.broadcasts > 0
+
+
+@pytest.mark.parametrize("protocol", ["cbba", "ed-cbba"])
+def test_whole_broadcasts_under_loss_and_motion(monkeypatch, protocol):
+    # Lost messages leave views apart for longer; moving agents change who hears whom.
+    text = WORLD.format(seed=7, side=80, agents=15, tasks=30, placement="uniform", range_m=30,
+                        k=3, protocol=protocol, loss="{model: bernoulli, p: 0.3}",
+                        mobility=", speed_mps: 3, mobility: {model: random_waypoint}")  # fmt: skip
+    bulk, plain = _both(monkeypatch, text)
+    _same(bulk, plain)
+    assert bulk.channel["drops_loss"] > 0
+
+
+def test_the_medium_offers_whole_broadcasts_only_where_it_makes_no_delivery_objects():
+    import simpy
+
+    from netsim import channel_config_from_mapping
+
+    positions = np.array([[0.0, 0.0], [5.0, 0.0], [50.0, 0.0]])
+    ideal = Medium(simpy.Environment(), channel_config_from_mapping({"range_m": 10}), positions,
+                   np.random.default_rng(0))  # fmt: skip
+    take = ideal.collect_broadcasts()
+    assert take is not None
+    ideal.radio(0).send("m", 40)
+    ideal.env.run(until=1.0)
+    (b,) = take()
+    assert b.sender == 0 and b.payload == "m" and b.receivers.tolist() == [1]
+    assert ideal.radio(1).take_arrived() == [] and ideal.counts()["receptions"] == 1
+    assert take() == []
+    csma = Medium(simpy.Environment(), channel_config_from_mapping({"preset": "wifi-6mbps"}),
+                  positions, np.random.default_rng(0))  # fmt: skip
+    assert csma.collect_broadcasts() is None
