@@ -21,6 +21,7 @@ import numpy as np
 
 from edcbba.core.bundle import release_outbid
 from edcbba.core.consensus import apply_messages_batch
+from edcbba.core.consensus_kernel import apply_messages_loop
 from edcbba.core.state import TeamState
 from edcbba.messages import DigestMessage, StateMessage, row_digests
 from netsim import Broadcast
@@ -141,6 +142,15 @@ def apply_broadcasts(
         touched = []
         for g, (bids_s, winners_s, stamps_s) in enumerate(distinct):
             mine = pair_group[pairs] == g if len(distinct) > 1 else True
+            if not break_ties:
+                # One compiled loop over the step's messages (equal ones merge stamps only).
+                chosen = pairs if mine is True else pairs[mine]
+                touched.append(apply_messages_loop(
+                    team.winning_bids, team.winners, team.timestamps, receivers[chosen],
+                    senders[chosen], bids_s, winners_s, stamps_s, arrivals_s[chosen],
+                    same if mine is True else same[mine],
+                ))  # fmt: skip
+                continue
             differ = pairs[mine & ~same]
             if differ.size:
                 k = senders[differ]

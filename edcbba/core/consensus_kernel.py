@@ -1,0 +1,119 @@
+"""Table 1 and the timestamp merge as one compiled loop: `apply_messages_batch`, no passes.
+
+The same decisions as `edcbba.core.consensus.decide_elements` (its compiled table, its
+classification, the same comparisons; no arithmetic, so the results are bit for bit
+those of the numpy version), for a batch of messages to distinct receivers, written as
+a loop over the messages and their tasks: only the entries where the two views differ
+are looked at, and nothing is gathered or copied. For the small batches of a sync round
+(tens of messages over a hundred tasks) numpy's fixed cost per call dominates, and the
+loop is many times faster (`benchmarks/README.md`).
+
+Compiled by numba on first use, cached next to this file. Without the tie-break only
+(`tie_updates` stays with the numpy version).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from edcbba.core.consensus import _TABLE, NOBODY, OTHER, RECEIVER, RESET, SENDER, UPDATE
+from edcbba.core.state import NO_WINNER
+
+__all__ = ["apply_messages_loop"]
+
+
+@numba.njit(cache=True, nogil=True)
+def _kernel(bids, winners, stamps, receivers, senders, bids_k, winners_k, stamps_k, received_s,
+            same, table, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update,
+            reset):  # fmt: skip
+    n_pairs = receivers.shape[0]
+    n_tasks = bids.shape[1]
+    n_agents = stamps.shape[1]
+    touched = np.zeros(n_pairs, dtype=np.bool_)
+    for p in range(n_pairs):
+        i = receivers[p]
+        k = senders[p]
+        if not same[p]:
+            moved = False
+            for j in range(n_tasks):
+                zk = winners_k[k, j]
+                zi = winners[i, j]
+                yk = bids_k[k, j]
+                yi = bids[i, j]
+                if zk == zi and yk == yi:
+                    continue
+                if zk == k:
+                    ck = sender_cls
+                elif zk == i:
+                    ck = receiver_cls
+                elif zk == no_winner:
+                    ck = nobody_cls
+                else:
+                    ck = other_cls
+                if zi == k:
+                    ci = sender_cls
+                elif zi == i:
+                    ci = receiver_cls
+                elif zi == no_winner:
+                    ci = nobody_cls
+                else:
+                    ci = other_cls
+                zk_at = 0 if zk == no_winner else zk
+                zi_at = 0 if zi == no_winner else zi
+                sk_zk = stamps_k[k, zk_at]
+                si_zk = stamps[i, zk_at]
+                sk_zi = stamps_k[k, zi_at]
+                si_zi = stamps[i, zi_at]
+                outbid = (yk > yi) or (yk == yi and zk < zi)
+                index = ck * 4 + ci
+                index = index * 2 + (1 if zk == zi else 0)
+                index = index * 2 + (1 if sk_zk > si_zk else 0)
+                index = index * 2 + (1 if sk_zi > si_zi else 0)
+                index = index * 2 + (1 if outbid else 0)
+                index = index * 2 + (1 if si_zk > sk_zk else 0)
+                action = table[index]
+                if action == update:
+                    bids[i, j] = yk
+                    winners[i, j] = zk
+                    moved = True
+                elif action == reset:
+                    bids[i, j] = 0.0
+                    winners[i, j] = no_winner
+                    moved = True
+            touched[p] = moved
+        # After the table, never before it: s_in = max(s_in, s_kn), s_ik = reception.
+        for m in range(n_agents):
+            if m != i and stamps_k[k, m] > stamps[i, m]:
+                stamps[i, m] = stamps_k[k, m]
+        stamps[i, k] = received_s[p]
+    return touched
+
+
+def apply_messages_loop(
+    bids: np.ndarray,
+    winners: np.ndarray,
+    stamps: np.ndarray,
+    receivers: np.ndarray,
+    senders: np.ndarray,
+    bids_k: np.ndarray,
+    winners_k: np.ndarray,
+    stamps_k: np.ndarray,
+    received_s: np.ndarray,
+    same: np.ndarray,
+) -> np.ndarray:
+    """`apply_messages_batch` (no tie-break) on distinct receivers; ``same``: skip the table.
+
+    Message b is row ``senders[b]`` of the snapshot (``bids_k``, ``winners_k``,
+    ``stamps_k``: the whole team's arrays when it was sent, indexed by sender, not
+    gathered). ``same[b]`` says its (y, z) equal its receiver's: only its timestamps
+    merge.
+
+    Returns:
+        The receivers whose winning bids or winners the table updated or reset.
+    """
+    touched = _kernel(
+        bids, winners, stamps, receivers, senders, bids_k, winners_k, stamps_k, received_s,
+        same, _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER, UPDATE, RESET,
+    )  # fmt: skip
+    return receivers[touched]
