@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from edcbba.core.bundle import build_bundle, release_outbid
+from edcbba.core.bundle import build_bundles, release_outbid
 from edcbba.core.consensus import apply_messages_batch
 from edcbba.core.convergence import team_converged
 from edcbba.core.state import TeamState
@@ -343,8 +343,7 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
         heard = _consensus_phase(ctx, features, round_index, bulk=bulk)
         # Bundle building depends only on y, z and the bundle: unchanged, it adds nothing.
         dirty = np.flatnonzero(heard.dirty)
-        for i in dirty:
-            build_bundle(team.agents[i], ctx.score, ctx.bundle_size)
+        build_bundles(team, dirty.tolist(), ctx.score, ctx.bundle_size)
         seen, last = _observe(team, features, heard, last, round_index)
         if bulk is not None:
             # Every row consensus or a bundle changed (a row changed and changed back

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from edcbba.core.score import TimeDiscountedReward
-from edcbba.core.state import NO_WINNER, AgentState
+from edcbba.core.state import NO_WINNER, AgentState, TeamState
 
 
 def build_bundle(state: AgentState, score: TimeDiscountedReward, bundle_size: int) -> bool:
@@ -40,6 +42,46 @@ def build_bundle(state: AgentState, score: TimeDiscountedReward, bundle_size: in
         z[j] = i
         added = True
     return added
+
+
+def build_bundles(
+    team: TeamState, agents: Sequence[int], score: TimeDiscountedReward, bundle_size: int
+) -> None:
+    """`build_bundle` for several agents of a team, their gains computed together.
+
+    Each agent adds tasks by the same rule and in the same order as `build_bundle`; the
+    agents only read and write their own rows, so building them side by side is
+    building them one by one. The score's gains come from `marginal_gains_many` (bit
+    for bit `marginal_gains`) where the score is the default one; any other score
+    (planned starts, missions) is built agent by agent.
+    """
+    if type(score) is not TimeDiscountedReward:
+        for i in agents:
+            build_bundle(team.agents[i], score, bundle_size)
+        return
+    bids, winners = team.winning_bids, team.winners
+    active = [team.agents[i] for i in agents if len(team.agents[i].bundle) < bundle_size]
+    while active:
+        index = np.array([state.index for state in active], dtype=np.int64)
+        gains, positions = score.marginal_gains_many(index.tolist(), [s.path for s in active])
+        y, z = bids[index], winners[index]
+        beats = (gains > y) | ((gains == y) & (z != NO_WINNER) & (index[:, None] < z))
+        for a, state in enumerate(active):
+            if state.bundle:
+                beats[a, state.bundle] = False
+        best = np.argmax(np.where(beats, gains, -np.inf), axis=1)
+        rows = np.arange(len(active))
+        took = beats[rows, best] & (gains[rows, best] > 0.0)
+        still = []
+        for a in np.flatnonzero(took).tolist():
+            state, j = active[a], int(best[a])
+            state.bundle.append(j)
+            state.path.insert(int(positions[a, j]), j)
+            state.winning_bids[j] = gains[a, j]
+            state.winners[j] = state.index
+            if len(state.bundle) < bundle_size:
+                still.append(state)
+        active = still
 
 
 def release_outbid(state: AgentState) -> bool:

@@ -123,6 +123,70 @@ class TimeDiscountedReward:
         """When each task of ``path`` would start: its arrival time."""
         return self.arrival_times_s(agent, path)
 
+    def marginal_gains_many(
+        self, agents: Sequence[int], paths: Sequence[Sequence[int]]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """`marginal_gains` of several agents at once: (A, N_t) gains and positions.
+
+        The same expressions, element for element, on arrays padded to the longest
+        path (padding adds nothing and never wins an insertion), so every value is bit
+        for bit the one `marginal_gains` gives agent by agent.
+        """
+        n_tasks = self._values.shape[0]
+        gains = np.empty((len(agents), n_tasks))
+        positions = np.zeros((len(agents), n_tasks), dtype=np.int64)
+        empty = [a for a, path in enumerate(paths) if not path]
+        for a in empty:  # the paper's expression for an empty path, as `_gains` has it
+            gains[a], positions[a] = self._gains(agents[a], ())
+        rows = [a for a, path in enumerate(paths) if path]
+        if rows:
+            g, q = self._gains_padded([agents[a] for a in rows], [paths[a] for a in rows])
+            gains[rows], positions[rows] = g, q
+        if self._compatible is not None:
+            gains = np.where(self._compatible[np.asarray(agents)], gains, 0.0)
+        return gains, positions
+
+    def _gains_padded(
+        self, agents: Sequence[int], paths: Sequence[Sequence[int]]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """`_gains` for agents with non-empty paths, batched (see `marginal_gains_many`)."""
+        lam = self._discount
+        n_rows, n_tasks = len(agents), self._values.shape[0]
+        lengths = np.array([len(path) for path in paths])
+        longest = int(lengths.max())
+        agent_idx = np.asarray(agents, dtype=np.intp)
+        speed = self.world.agent_speeds_mps[agent_idx].astype(np.float64)[:, None, None]
+        path_idx = np.zeros((n_rows, longest), dtype=np.intp)
+        times = np.zeros((n_rows, longest))
+        for a, path in enumerate(paths):
+            path_idx[a, : len(path)] = path
+            times[a, : len(path)] = self.arrival_times_s(agents[a], path)
+        real = np.arange(longest)[None, :] < lengths[:, None]
+        rewards = np.where(real, self._values[path_idx] * np.exp(-lam * times), 0.0)
+        # Padding at the end of the path: zeros that the reversed cumulative sum passes.
+        after = np.cumsum(rewards[:, ::-1], axis=1)[:, ::-1]
+        from_stop_m = np.zeros((n_rows, longest + 1, n_tasks))
+        from_stop_m[:, 0] = self._agent_task_m[agent_idx]
+        from_stop_m[:, 1:] = self._task_task_m[path_idx]
+        depart_s = np.empty((n_rows, longest + 1))
+        depart_s[:, 0] = self._available[agent_idx]
+        depart_s[:, 1:] = times + self._durations[path_idx]
+        grid = self._values * np.exp(-lam * (depart_s[:, :, None] + from_stop_m / speed))
+        old_leg_m = np.take_along_axis(from_stop_m[:, :longest], path_idx[:, :, None], axis=2)
+        delta_s = (from_stop_m[:, :longest] + from_stop_m[:, 1:] - old_leg_m) / speed
+        delta_s += self._durations
+        grid[:, :longest] += np.where(
+            real[:, :, None], np.expm1(-lam * delta_s) * after[:, :, None], 0.0
+        )
+        # Insertion points past the end of a path do not exist.
+        beyond = np.arange(longest + 1)[None, :] > lengths[:, None]
+        grid[beyond] = -np.inf
+        positions = np.argmax(grid, axis=1)
+        best = np.take_along_axis(grid, positions[:, None, :], axis=1)[:, 0]
+        for a, path in enumerate(paths):
+            best[a, list(path)] = 0.0
+        return best, positions
+
     def _gains(self, agent: int, path: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
         speed = float(self.world.agent_speeds_mps[agent])
         lam = self._discount
