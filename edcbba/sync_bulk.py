@@ -21,7 +21,7 @@ import numpy as np
 
 from edcbba.core.bundle import release_outbid
 from edcbba.core.consensus import apply_messages_batch
-from edcbba.core.consensus_kernel import apply_messages_loop
+from edcbba.core.consensus_kernel import apply_messages_loop, apply_round
 from edcbba.core.state import TeamState
 from edcbba.messages import DigestMessage, StateMessage, row_digests
 from netsim import Broadcast
@@ -131,6 +131,11 @@ def apply_broadcasts(
         mine = pair_group == g if len(distinct) > 1 else slice(None)
         sender_hash[mine] = bulk.of_snapshot(snapshot)[senders[mine]]
 
+    if not break_ties and len(distinct) == 1:
+        # The common case: the whole round, releases included, in one compiled loop.
+        apply_round(team, receivers, senders, arrivals_s, by_step, bulk.digests, sender_hash,
+                    distinct[0])  # fmt: skip
+        return digests
     changed = np.zeros(n_agents, dtype=bool)
     start = 0
     for size in step_sizes.tolist():

@@ -20,7 +20,69 @@ import numpy as np
 from edcbba.core.consensus import _TABLE, NOBODY, OTHER, RECEIVER, RESET, SENDER, UPDATE
 from edcbba.core.state import NO_WINNER
 
-__all__ = ["apply_messages_loop"]
+__all__ = ["apply_messages_loop", "apply_round"]
+
+
+@numba.njit(cache=True, nogil=True)
+def _apply_one(bids, winners, stamps, i, k, bids_k, winners_k, stamps_k, received_s, same,
+               table, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update,
+               reset):  # fmt: skip
+    """One message (row ``k`` of the snapshot) to receiver ``i``: the table, then stamps."""
+    n_tasks = bids.shape[1]
+    n_agents = stamps.shape[1]
+    moved = False
+    if not same:
+        for j in range(n_tasks):
+            zk = winners_k[k, j]
+            zi = winners[i, j]
+            yk = bids_k[k, j]
+            yi = bids[i, j]
+            if zk == zi and yk == yi:
+                continue
+            if zk == k:
+                ck = sender_cls
+            elif zk == i:
+                ck = receiver_cls
+            elif zk == no_winner:
+                ck = nobody_cls
+            else:
+                ck = other_cls
+            if zi == k:
+                ci = sender_cls
+            elif zi == i:
+                ci = receiver_cls
+            elif zi == no_winner:
+                ci = nobody_cls
+            else:
+                ci = other_cls
+            zk_at = 0 if zk == no_winner else zk
+            zi_at = 0 if zi == no_winner else zi
+            sk_zk = stamps_k[k, zk_at]
+            si_zk = stamps[i, zk_at]
+            sk_zi = stamps_k[k, zi_at]
+            si_zi = stamps[i, zi_at]
+            outbid = (yk > yi) or (yk == yi and zk < zi)
+            index = ck * 4 + ci
+            index = index * 2 + (1 if zk == zi else 0)
+            index = index * 2 + (1 if sk_zk > si_zk else 0)
+            index = index * 2 + (1 if sk_zi > si_zi else 0)
+            index = index * 2 + (1 if outbid else 0)
+            index = index * 2 + (1 if si_zk > sk_zk else 0)
+            action = table[index]
+            if action == update:
+                bids[i, j] = yk
+                winners[i, j] = zk
+                moved = True
+            elif action == reset:
+                bids[i, j] = 0.0
+                winners[i, j] = no_winner
+                moved = True
+    # After the table, never before it: s_in = max(s_in, s_kn), s_ik = reception.
+    for m in range(n_agents):
+        if m != i and stamps_k[k, m] > stamps[i, m]:
+            stamps[i, m] = stamps_k[k, m]
+    stamps[i, k] = received_s
+    return moved
 
 
 @numba.njit(cache=True, nogil=True)
@@ -28,66 +90,67 @@ def _kernel(bids, winners, stamps, receivers, senders, bids_k, winners_k, stamps
             same, table, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update,
             reset):  # fmt: skip
     n_pairs = receivers.shape[0]
-    n_tasks = bids.shape[1]
-    n_agents = stamps.shape[1]
     touched = np.zeros(n_pairs, dtype=np.bool_)
     for p in range(n_pairs):
-        i = receivers[p]
-        k = senders[p]
-        if not same[p]:
-            moved = False
-            for j in range(n_tasks):
-                zk = winners_k[k, j]
-                zi = winners[i, j]
-                yk = bids_k[k, j]
-                yi = bids[i, j]
-                if zk == zi and yk == yi:
-                    continue
-                if zk == k:
-                    ck = sender_cls
-                elif zk == i:
-                    ck = receiver_cls
-                elif zk == no_winner:
-                    ck = nobody_cls
-                else:
-                    ck = other_cls
-                if zi == k:
-                    ci = sender_cls
-                elif zi == i:
-                    ci = receiver_cls
-                elif zi == no_winner:
-                    ci = nobody_cls
-                else:
-                    ci = other_cls
-                zk_at = 0 if zk == no_winner else zk
-                zi_at = 0 if zi == no_winner else zi
-                sk_zk = stamps_k[k, zk_at]
-                si_zk = stamps[i, zk_at]
-                sk_zi = stamps_k[k, zi_at]
-                si_zi = stamps[i, zi_at]
-                outbid = (yk > yi) or (yk == yi and zk < zi)
-                index = ck * 4 + ci
-                index = index * 2 + (1 if zk == zi else 0)
-                index = index * 2 + (1 if sk_zk > si_zk else 0)
-                index = index * 2 + (1 if sk_zi > si_zi else 0)
-                index = index * 2 + (1 if outbid else 0)
-                index = index * 2 + (1 if si_zk > sk_zk else 0)
-                action = table[index]
-                if action == update:
-                    bids[i, j] = yk
-                    winners[i, j] = zk
-                    moved = True
-                elif action == reset:
-                    bids[i, j] = 0.0
-                    winners[i, j] = no_winner
-                    moved = True
-            touched[p] = moved
-        # After the table, never before it: s_in = max(s_in, s_kn), s_ik = reception.
-        for m in range(n_agents):
-            if m != i and stamps_k[k, m] > stamps[i, m]:
-                stamps[i, m] = stamps_k[k, m]
-        stamps[i, k] = received_s[p]
+        touched[p] = _apply_one(
+            bids, winners, stamps, receivers[p], senders[p], bids_k, winners_k, stamps_k,
+            received_s[p], same[p], table, no_winner, sender_cls, receiver_cls, nobody_cls,
+            other_cls, update, reset,
+        )  # fmt: skip
     return touched
+
+
+@numba.njit(cache=True, nogil=True)
+def _release(bids, winners, i, bundle, bundle_len, path, path_len, no_winner):
+    """`edcbba.core.bundle.release_outbid` on array bundles and paths; True if it dropped."""
+    lost = -1
+    for n in range(bundle_len[i]):
+        if winners[i, bundle[i, n]] != i:
+            lost = n
+            break
+    if lost < 0:
+        return False
+    for n in range(lost + 1, bundle_len[i]):
+        task = bundle[i, n]
+        if winners[i, task] == i:
+            bids[i, task] = 0.0
+            winners[i, task] = no_winner
+    kept = 0
+    for n in range(path_len[i]):
+        task = path[i, n]
+        dropped = False
+        for m in range(lost, bundle_len[i]):
+            if bundle[i, m] == task:
+                dropped = True
+                break
+        if not dropped:
+            path[i, kept] = task
+            kept += 1
+    path_len[i] = kept
+    bundle_len[i] = lost
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def _round_kernel(bids, winners, stamps, receivers, senders, received_s, order, digests,
+                  sender_hash, bids_k, winners_k, stamps_k, bundle, bundle_len, path, path_len,
+                  table, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update,
+                  reset):  # fmt: skip
+    n_agents = bids.shape[0]
+    changed = np.zeros(n_agents, dtype=np.bool_)
+    released = np.zeros(n_agents, dtype=np.bool_)
+    for p in order:
+        i = receivers[p]
+        same = (not changed[i]) and digests[i, 0] == sender_hash[p, 0] and (
+            digests[i, 1] == sender_hash[p, 1]
+        )
+        if _apply_one(bids, winners, stamps, i, senders[p], bids_k, winners_k, stamps_k,
+                      received_s[p], same, table, no_winner, sender_cls, receiver_cls,
+                      nobody_cls, other_cls, update, reset):  # fmt: skip
+            changed[i] = True
+            if _release(bids, winners, i, bundle, bundle_len, path, path_len, no_winner):
+                released[i] = True
+    return released
 
 
 def apply_messages_loop(
@@ -117,3 +180,37 @@ def apply_messages_loop(
         same, _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER, UPDATE, RESET,
     )  # fmt: skip
     return receivers[touched]
+
+
+def apply_round(
+    team, receivers, senders, received_s, order, digests, sender_hash, snapshot
+) -> None:
+    """A whole round of `edcbba.sync_bulk.apply_broadcasts` in one loop, releases included.
+
+    Messages are taken in ``order`` (step by step, each step's receivers distinct, so
+    one after another is the same as side by side); a receiver the table changes
+    releases what it was outbid on (`release_outbid`, on array copies of the bundles
+    and paths, written back to the agents it changed); a receiver changed earlier in
+    the round is not compared by hash again. One snapshot, no tie-break.
+    """
+    agents = team.agents
+    n_agents = len(agents)
+    width = max(1, max(len(state.bundle) for state in agents), max(len(s.path) for s in agents))
+    bundle = np.zeros((n_agents, width), dtype=np.int64)
+    path = np.zeros((n_agents, width), dtype=np.int64)
+    bundle_len = np.zeros(n_agents, dtype=np.int64)
+    path_len = np.zeros(n_agents, dtype=np.int64)
+    for n, state in enumerate(agents):
+        bundle_len[n] = len(state.bundle)
+        bundle[n, : bundle_len[n]] = state.bundle
+        path_len[n] = len(state.path)
+        path[n, : path_len[n]] = state.path
+    bids_k, winners_k, stamps_k = snapshot
+    released = _round_kernel(
+        team.winning_bids, team.winners, team.timestamps, receivers, senders, received_s,
+        order, digests, sender_hash, bids_k, winners_k, stamps_k, bundle, bundle_len, path,
+        path_len, _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER, UPDATE, RESET,
+    )  # fmt: skip
+    for n in np.flatnonzero(released).tolist():
+        agents[n].bundle[:] = bundle[n, : bundle_len[n]].tolist()
+        agents[n].path[:] = path[n, : path_len[n]].tolist()

@@ -55,3 +55,62 @@ def test_the_loop_and_the_batch_agree_on_random_views(seed):
         np.testing.assert_array_equal(x, y)
     assert sorted(touched_batch.tolist()) == sorted(touched_loop.tolist())
     assert touched_loop.size > 0  # the table did act
+
+
+def _team_with_bundles(seed, n_agents, n_tasks, k):
+    from edcbba.core.state import TeamState
+
+    rng = np.random.default_rng(seed)
+    team = TeamState.initial(n_agents, n_tasks)
+    bids, winners, stamps = _views(rng, n_agents, n_tasks)
+    team.winning_bids[:], team.winners[:], team.timestamps[:] = bids, winners, stamps
+    for state in team.agents:  # a bundle the agent believes it wins, in some path order
+        tasks = [int(t) for t in rng.permutation(n_tasks)[: rng.integers(0, k + 1)]]
+        state.bundle.extend(tasks)
+        state.path.extend(rng.permutation(tasks).tolist())
+        state.winners[tasks] = state.index
+        state.winning_bids[tasks] = rng.choice([10.0, 20.0, 30.0], len(tasks))
+    return team
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_a_whole_round_in_one_loop_equals_the_deliveries_applied_step_by_step(seed):
+    """Releases included: bundles and paths as `apply_arrived` leaves them."""
+    from edcbba.messages import StateMessage, row_digests
+    from edcbba.sync import apply_arrived
+    from edcbba.sync_bulk import BulkArrivals, apply_broadcasts
+    from netsim import Broadcast, Delivery
+
+    n_agents, n_tasks, k = 10, 30, 4
+    rng = np.random.default_rng(1000 + seed)
+    sender_view = _team_with_bundles(seed + 50, n_agents, n_tasks, k)
+    snapshot = (sender_view.winning_bids.copy(), sender_view.winners.copy(),
+                sender_view.timestamps.copy())  # fmt: skip
+    broadcasts = []
+    for sender in range(n_agents):
+        heard = np.array([r for r in range(n_agents) if r != sender and rng.uniform() < 0.6])
+        if heard.size:
+            message = StateMessage(snapshot, sender, 0)
+            arrivals = rng.choice([5.0, 6.0], heard.size)
+            broadcasts.append(Broadcast(sender, message, 100, 1.0, heard, arrivals))
+    # Some receivers already hold a sender's view: their messages only merge stamps.
+    bulk_team, plain_team = (_team_with_bundles(seed, n_agents, n_tasks, k) for _ in range(2))
+    for team in (bulk_team, plain_team):
+        team.winning_bids[0], team.winners[0] = snapshot[0][1], snapshot[1][1]
+    arrived = [[] for _ in range(n_agents)]
+    for b in broadcasts:
+        for r, t in zip(b.receivers.tolist(), b.arrivals_s.tolist(), strict=True):
+            arrived[r].append(Delivery(b.sender, r, b.payload, 100, 1.0, t))
+    arrived = [sorted(a, key=lambda d: (d.sender, d.sent_s)) for a in arrived]
+    apply_arrived(plain_team, arrived)
+    bulk = BulkArrivals.start(lambda: broadcasts, bulk_team)
+    bulk.snapshots[id(snapshot[0])] = (snapshot[0], row_digests(snapshot[0], snapshot[1],
+                                                                 np.arange(n_agents)))  # fmt: skip
+    apply_broadcasts(bulk_team, broadcasts, bulk)
+    for name in ("winning_bids", "winners", "timestamps"):
+        np.testing.assert_array_equal(getattr(bulk_team, name), getattr(plain_team, name))
+    for a, b in zip(bulk_team.agents, plain_team.agents, strict=True):
+        assert a.bundle == b.bundle and a.path == b.path
+    assert any(len(a.bundle) < len(b.bundle)
+               for a, b in zip(bulk_team.agents, _team_with_bundles(seed, n_agents, n_tasks, k).agents,
+                               strict=True))  # fmt: skip
