@@ -176,7 +176,7 @@ def _consensus_phase(
         )  # fmt: skip
     bids_before, winners_before = team.winning_bids.copy(), team.winners.copy()
     if bulk is not None:
-        heard_digests = apply_broadcasts(team, bulk.take(), bulk, features.break_ties)
+        heard_digests = apply_broadcasts(team, bulk.take(), bulk)
         dirty = np.any(team.winning_bids != bids_before, axis=1) | np.any(
             team.winners != winners_before, axis=1
         )
@@ -363,13 +363,14 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
 def _bulk_reader(ctx: RunContext, features: SyncFeatures) -> BulkArrivals | None:
     """Whole broadcasts, where the medium offers them and the protocol needs no delivery.
 
-    Stale evidence, relay pruning and overhearing read each delivery; plain CBBA and
-    ED-CBBA (with or without the tie-break) read only the states.
+    Stale evidence, relay pruning and overhearing read each delivery, and the tie-break
+    is numpy's only; plain CBBA and ED-CBBA read only the states.
     """
     plain = (
         type(features.evidence) is NoEvidence
         and type(features.pruning) is NoPruning
         and not features.overhears
+        and not features.break_ties
     )
     if not plain or ctx.broadcasts is None:
         return None

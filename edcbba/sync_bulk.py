@@ -19,9 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from edcbba.core.bundle import release_outbid
-from edcbba.core.consensus import apply_messages_batch
-from edcbba.core.consensus_kernel import apply_messages_loop, apply_round
+from edcbba.core.consensus_kernel import apply_round
 from edcbba.core.state import TeamState
 from edcbba.messages import DigestMessage, StateMessage, row_digests
 from netsim import Broadcast
@@ -76,19 +74,18 @@ class BulkArrivals:
 
 
 def apply_broadcasts(
-    team: TeamState,
-    broadcasts: Sequence[Broadcast],
-    bulk: BulkArrivals,
-    break_ties: bool = False,
+    team: TeamState, broadcasts: Sequence[Broadcast], bulk: BulkArrivals
 ) -> list[list[DigestMessage]]:
     """Consensus phase on a round's broadcasts, as `edcbba.sync.apply_arrived` on deliveries.
 
     Each receiver's full messages are applied in (sender, send time) order, the order
-    `netsim.Radio.take_arrived` gives; step q applies every receiver's q-th message at
-    once, then releases what the receivers it changed were outbid on. A receiver
-    changed in an earlier step is not compared again this round (its hash is out of
-    date; the table decides, to the same result): the caller re-hashes the rows that
-    changed once the round's bundles are built (`BulkArrivals.refresh`).
+    `netsim.Radio.take_arrived` gives, each followed by the release of what it was
+    outbid on if the message changed it. `apply_arrived`'s steps (every receiver's q-th
+    message at once) interleave receivers that never read each other's rows, so one
+    receiver after another is the same computation. A receiver changed earlier in the
+    round is not compared by hash again (its hash is out of date; the table decides,
+    to the same result): the caller re-hashes the rows that changed once the round's
+    bundles are built (`BulkArrivals.refresh`). Table 1 as written: no tie-break.
 
     Returns:
         Per agent, the digest beacons it heard (in the same order).
@@ -112,12 +109,6 @@ def apply_broadcasts(
     arrivals_s = np.concatenate([b.arrivals_s for b in full])
     # Per receiver, by sender then send time; ties keep delivery order (a stable sort).
     order = np.lexsort((sent_s, senders, receivers))
-    sorted_receivers = receivers[order]
-    first = np.flatnonzero(np.r_[True, sorted_receivers[1:] != sorted_receivers[:-1]])
-    counts = np.diff(np.r_[first, sorted_receivers.size])
-    rank = np.arange(sorted_receivers.size) - np.repeat(first, counts)
-    by_step = order[np.argsort(rank, kind="stable")]
-    step_sizes = np.bincount(rank)
 
     snapshots = [b.payload.snapshot for b in full]
     groups: dict[int, int] = {}
@@ -131,61 +122,7 @@ def apply_broadcasts(
         mine = pair_group == g if len(distinct) > 1 else slice(None)
         sender_hash[mine] = bulk.of_snapshot(snapshot)[senders[mine]]
 
-    if not break_ties and len(distinct) == 1:
-        # The common case: the whole round, releases included, in one compiled loop.
-        apply_round(team, receivers, senders, arrivals_s, by_step, bulk.digests, sender_hash,
-                    distinct[0])  # fmt: skip
-        return digests
-    changed = np.zeros(n_agents, dtype=bool)
-    start = 0
-    for size in step_sizes.tolist():
-        pairs = by_step[start : start + size]
-        start += size
-        step_receivers = receivers[pairs]
-        same = np.all(bulk.digests[step_receivers] == sender_hash[pairs], axis=1)
-        same &= ~changed[step_receivers]
-        touched = []
-        for g, (bids_s, winners_s, stamps_s) in enumerate(distinct):
-            mine = pair_group[pairs] == g if len(distinct) > 1 else True
-            if not break_ties:
-                # One compiled loop over the step's messages (equal ones merge stamps only).
-                chosen = pairs if mine is True else pairs[mine]
-                touched.append(apply_messages_loop(
-                    team.winning_bids, team.winners, team.timestamps, receivers[chosen],
-                    senders[chosen], bids_s, winners_s, stamps_s, arrivals_s[chosen],
-                    same if mine is True else same[mine],
-                ))  # fmt: skip
-                continue
-            differ = pairs[mine & ~same]
-            if differ.size:
-                k = senders[differ]
-                touched.append(apply_messages_batch(
-                    team.winning_bids, team.winners, team.timestamps, receivers[differ], k,
-                    bids_s[k], winners_s[k], stamps_s[k], arrivals_s[differ], break_ties,
-                ))  # fmt: skip
-            equal = pairs[mine & same]
-            if equal.size:
-                k = senders[equal]
-                _merge_timestamps(team.timestamps, receivers[equal], k, stamps_s[k],
-                                  arrivals_s[equal])  # fmt: skip
-        for moved in touched:
-            for receiver in moved.tolist():
-                release_outbid(team.agents[receiver])
-            changed[moved] = True
+    apply_round(
+        team, receivers, senders, arrivals_s, order, bulk.digests, sender_hash, distinct, pair_group
+    )
     return digests
-
-
-def _merge_timestamps(
-    stamps: np.ndarray,
-    receivers: np.ndarray,
-    senders: np.ndarray,
-    stamps_k: np.ndarray,
-    received_s: np.ndarray,
-) -> None:
-    """The timestamp half of `apply_messages_batch`, for messages that change no entry."""
-    stamps_i = stamps[receivers]
-    batch = np.arange(receivers.shape[0])
-    merged = np.maximum(stamps_i, stamps_k)
-    merged[batch, receivers] = stamps_i[batch, receivers]
-    merged[batch, senders] = received_s
-    stamps[receivers] = merged

@@ -1,15 +1,13 @@
-"""Table 1 and the timestamp merge as one compiled loop: `apply_messages_batch`, no passes.
+"""A sync round's consensus as one compiled loop: Table 1, the timestamp merge, the releases.
 
 The same decisions as `edcbba.core.consensus.decide_elements` (its compiled table, its
-classification, the same comparisons; no arithmetic, so the results are bit for bit
-those of the numpy version), for a batch of messages to distinct receivers, written as
-a loop over the messages and their tasks: only the entries where the two views differ
-are looked at, and nothing is gathered or copied. For the small batches of a sync round
-(tens of messages over a hundred tasks) numpy's fixed cost per call dominates, and the
-loop is many times faster (`benchmarks/README.md`).
-
-Compiled by numba on first use, cached next to this file. Without the tie-break only
-(`tie_updates` stays with the numpy version).
+classification, the same comparisons) and the same release as
+`edcbba.core.bundle.release_outbid`, with no arithmetic, so the results are bit for bit
+those of the numpy path (`edcbba.sync.apply_arrived`). Only the entries where a message
+and its receiver's view differ are looked at, and nothing is gathered or copied: for a
+round's many small messages numpy's fixed cost per call would dominate
+(`benchmarks/README.md`). Compiled by numba on first use, cached next to this file.
+Table 1 as written: the tie-break (`tie_updates`) stays with the numpy path.
 """
 
 from __future__ import annotations
@@ -20,22 +18,22 @@ import numpy as np
 from edcbba.core.consensus import _TABLE, NOBODY, OTHER, RECEIVER, RESET, SENDER, UPDATE
 from edcbba.core.state import NO_WINNER
 
-__all__ = ["apply_messages_loop", "apply_round"]
+__all__ = ["apply_round"]
 
 
 @numba.njit(cache=True, nogil=True)
-def _apply_one(bids, winners, stamps, i, k, bids_k, winners_k, stamps_k, received_s, same,
+def _apply_one(bids, winners, stamps, i, k, row, bids_k, winners_k, stamps_k, received_s, same,
                table, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update,
                reset):  # fmt: skip
-    """One message (row ``k`` of the snapshot) to receiver ``i``: the table, then stamps."""
+    """Sender ``k``'s message (``row`` of the snapshots) to receiver ``i``: table, stamps."""
     n_tasks = bids.shape[1]
     n_agents = stamps.shape[1]
     moved = False
     if not same:
         for j in range(n_tasks):
-            zk = winners_k[k, j]
+            zk = winners_k[row, j]
             zi = winners[i, j]
-            yk = bids_k[k, j]
+            yk = bids_k[row, j]
             yi = bids[i, j]
             if zk == zi and yk == yi:
                 continue
@@ -57,9 +55,9 @@ def _apply_one(bids, winners, stamps, i, k, bids_k, winners_k, stamps_k, receive
                 ci = other_cls
             zk_at = 0 if zk == no_winner else zk
             zi_at = 0 if zi == no_winner else zi
-            sk_zk = stamps_k[k, zk_at]
+            sk_zk = stamps_k[row, zk_at]
             si_zk = stamps[i, zk_at]
-            sk_zi = stamps_k[k, zi_at]
+            sk_zi = stamps_k[row, zi_at]
             si_zi = stamps[i, zi_at]
             outbid = (yk > yi) or (yk == yi and zk < zi)
             index = ck * 4 + ci
@@ -79,25 +77,10 @@ def _apply_one(bids, winners, stamps, i, k, bids_k, winners_k, stamps_k, receive
                 moved = True
     # After the table, never before it: s_in = max(s_in, s_kn), s_ik = reception.
     for m in range(n_agents):
-        if m != i and stamps_k[k, m] > stamps[i, m]:
-            stamps[i, m] = stamps_k[k, m]
+        if m != i and stamps_k[row, m] > stamps[i, m]:
+            stamps[i, m] = stamps_k[row, m]
     stamps[i, k] = received_s
     return moved
-
-
-@numba.njit(cache=True, nogil=True)
-def _kernel(bids, winners, stamps, receivers, senders, bids_k, winners_k, stamps_k, received_s,
-            same, table, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update,
-            reset):  # fmt: skip
-    n_pairs = receivers.shape[0]
-    touched = np.zeros(n_pairs, dtype=np.bool_)
-    for p in range(n_pairs):
-        touched[p] = _apply_one(
-            bids, winners, stamps, receivers[p], senders[p], bids_k, winners_k, stamps_k,
-            received_s[p], same[p], table, no_winner, sender_cls, receiver_cls, nobody_cls,
-            other_cls, update, reset,
-        )  # fmt: skip
-    return touched
 
 
 @numba.njit(cache=True, nogil=True)
@@ -132,7 +115,7 @@ def _release(bids, winners, i, bundle, bundle_len, path, path_len, no_winner):
 
 
 @numba.njit(cache=True, nogil=True)
-def _round_kernel(bids, winners, stamps, receivers, senders, received_s, order, digests,
+def _round_kernel(bids, winners, stamps, receivers, senders, rows, received_s, order, digests,
                   sender_hash, bids_k, winners_k, stamps_k, bundle, bundle_len, path, path_len,
                   table, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update,
                   reset):  # fmt: skip
@@ -141,10 +124,12 @@ def _round_kernel(bids, winners, stamps, receivers, senders, received_s, order, 
     released = np.zeros(n_agents, dtype=np.bool_)
     for p in order:
         i = receivers[p]
-        same = (not changed[i]) and digests[i, 0] == sender_hash[p, 0] and (
-            digests[i, 1] == sender_hash[p, 1]
+        same = (
+            (not changed[i])
+            and digests[i, 0] == sender_hash[p, 0]
+            and (digests[i, 1] == sender_hash[p, 1])
         )
-        if _apply_one(bids, winners, stamps, i, senders[p], bids_k, winners_k, stamps_k,
+        if _apply_one(bids, winners, stamps, i, senders[p], rows[p], bids_k, winners_k, stamps_k,
                       received_s[p], same, table, no_winner, sender_cls, receiver_cls,
                       nobody_cls, other_cls, update, reset):  # fmt: skip
             changed[i] = True
@@ -153,45 +138,17 @@ def _round_kernel(bids, winners, stamps, receivers, senders, received_s, order, 
     return released
 
 
-def apply_messages_loop(
-    bids: np.ndarray,
-    winners: np.ndarray,
-    stamps: np.ndarray,
-    receivers: np.ndarray,
-    senders: np.ndarray,
-    bids_k: np.ndarray,
-    winners_k: np.ndarray,
-    stamps_k: np.ndarray,
-    received_s: np.ndarray,
-    same: np.ndarray,
-) -> np.ndarray:
-    """`apply_messages_batch` (no tie-break) on distinct receivers; ``same``: skip the table.
-
-    Message b is row ``senders[b]`` of the snapshot (``bids_k``, ``winners_k``,
-    ``stamps_k``: the whole team's arrays when it was sent, indexed by sender, not
-    gathered). ``same[b]`` says its (y, z) equal its receiver's: only its timestamps
-    merge.
-
-    Returns:
-        The receivers whose winning bids or winners the table updated or reset.
-    """
-    touched = _kernel(
-        bids, winners, stamps, receivers, senders, bids_k, winners_k, stamps_k, received_s,
-        same, _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER, UPDATE, RESET,
-    )  # fmt: skip
-    return receivers[touched]
-
-
 def apply_round(
-    team, receivers, senders, received_s, order, digests, sender_hash, snapshot
+    team, receivers, senders, received_s, order, digests, sender_hash, snapshots, groups
 ) -> None:
     """A whole round of `edcbba.sync_bulk.apply_broadcasts` in one loop, releases included.
 
-    Messages are taken in ``order`` (step by step, each step's receivers distinct, so
-    one after another is the same as side by side); a receiver the table changes
-    releases what it was outbid on (`release_outbid`, on array copies of the bundles
-    and paths, written back to the agents it changed); a receiver changed earlier in
-    the round is not compared by hash again. One snapshot, no tie-break.
+    Message b is sender ``senders[b]``'s row of snapshot ``groups[b]`` (of
+    ``snapshots``, each the whole team's (y, z, s) when it was sent). Messages are taken
+    in ``order``. A receiver the table changes releases what it was outbid
+    on (`release_outbid`, on array copies of the bundles and paths, written back to the
+    agents it changed); a receiver changed earlier in the round is not compared by
+    hash again. Table 1 as written (no tie-break).
     """
     agents = team.agents
     n_agents = len(agents)
@@ -205,11 +162,17 @@ def apply_round(
         bundle[n, : bundle_len[n]] = state.bundle
         path_len[n] = len(state.path)
         path[n, : path_len[n]] = state.path
-    bids_k, winners_k, stamps_k = snapshot
+    if len(snapshots) == 1:
+        (bids_k, winners_k, stamps_k), rows = snapshots[0], senders
+    else:  # messages of earlier rounds too: their snapshots one above the other
+        stacked = (np.concatenate(arrays) for arrays in zip(*snapshots, strict=True))
+        bids_k, winners_k, stamps_k = stacked
+        rows = groups * n_agents + senders
     released = _round_kernel(
-        team.winning_bids, team.winners, team.timestamps, receivers, senders, received_s,
-        order, digests, sender_hash, bids_k, winners_k, stamps_k, bundle, bundle_len, path,
-        path_len, _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER, UPDATE, RESET,
+        team.winning_bids, team.winners, team.timestamps, receivers, senders, rows,
+        received_s, order, digests, sender_hash, bids_k, winners_k, stamps_k, bundle,
+        bundle_len, path, path_len, _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER,
+        UPDATE, RESET,
     )  # fmt: skip
     for n in np.flatnonzero(released).tolist():
         agents[n].bundle[:] = bundle[n, : bundle_len[n]].tolist()
