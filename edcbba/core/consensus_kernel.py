@@ -145,10 +145,10 @@ def apply_round(
 
     Message b is sender ``senders[b]``'s row of snapshot ``groups[b]`` (of
     ``snapshots``, each the whole team's (y, z, s) when it was sent). Messages are taken
-    in ``order``. A receiver the table changes releases what it was outbid
-    on (`release_outbid`, on array copies of the bundles and paths, written back to the
-    agents it changed); a receiver changed earlier in the round is not compared by
-    hash again. Table 1 as written (no tie-break).
+    in ``order``. A receiver the table changes releases what it was outbid on
+    (`release_outbid`, on array copies of the bundles and paths, written back to the
+    agents it changed); a receiver changed earlier in the round is not compared by hash
+    again. Table 1 as written (no tie-break).
     """
     agents = team.agents
     n_agents = len(agents)
