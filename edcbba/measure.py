@@ -114,9 +114,23 @@ def failed_result(spec: RunSpec, error: str, details: str = "") -> RunResult:
 
 
 def _diameter(graph: nx.Graph) -> int | None:
-    if graph.number_of_nodes() == 0 or not nx.is_connected(graph):
+    """The hop diameter, None if the graph is empty or disconnected (`nx.diameter`'s value).
+
+    Breadth-first from every node in scipy's compiled shortest paths: networkx's own
+    took seconds at a few hundred agents (`benchmarks/README.md`). A run does not need
+    scipy (the analysis does): without it, networkx's.
+    """
+    if graph.number_of_nodes() == 0:
         return None
-    return int(nx.diameter(graph))
+    try:
+        from scipy.sparse.csgraph import shortest_path
+    except ModuleNotFoundError:
+        return int(nx.diameter(graph)) if nx.is_connected(graph) else None
+    adjacency = nx.to_scipy_sparse_array(graph, nodelist=list(graph.nodes), format="csr")
+    hops = shortest_path(adjacency, method="D", directed=False, unweighted=True)
+    if np.isinf(hops).any():
+        return None
+    return int(hops.max())
 
 
 def _frame_counts(
