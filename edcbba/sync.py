@@ -177,9 +177,7 @@ def _consensus_phase(
     bids_before, winners_before = team.winning_bids.copy(), team.winners.copy()
     if bulk is not None:
         heard_digests = apply_broadcasts(team, bulk.take(), bulk)
-        dirty = np.any(team.winning_bids != bids_before, axis=1) | np.any(
-            team.winners != winners_before, axis=1
-        )
+        dirty = _moved(team, bids_before, winners_before)
         nothing: list[list[Delivery]] = [[] for _ in range(n_agents)]
         stale = np.zeros(n_agents, dtype=bool)
         return _Heard(stale, heard_digests, None, dirty, nothing, nothing)
@@ -191,10 +189,14 @@ def _consensus_phase(
     features.pruning.heard(arrived)
     stale = features.evidence.stale(full, n_agents, features.break_ties)
     apply_arrived(team, full, causes, features.break_ties)
-    dirty = np.any(team.winning_bids != bids_before, axis=1) | np.any(
+    return _Heard(stale, digests, causes, _moved(team, bids_before, winners_before), full, arrived)
+
+
+def _moved(team: TeamState, bids_before: np.ndarray, winners_before: np.ndarray) -> np.ndarray:
+    """Per agent: do its winning bids or winners differ from these?"""
+    return np.any(team.winning_bids != bids_before, axis=1) | np.any(
         team.winners != winners_before, axis=1
     )
-    return _Heard(stale, digests, causes, dirty, full, arrived)
 
 
 def _digest_checks(team: TeamState, heard: _Heard, overhears: bool):

@@ -22,6 +22,18 @@ __all__ = ["apply_round"]
 
 
 @numba.njit(cache=True, nogil=True)
+def _who(z, i, k, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls):
+    """Whom a winner entry names, from receiver ``i``'s side (`consensus._classify`)."""
+    if z == k:
+        return sender_cls
+    if z == i:
+        return receiver_cls
+    if z == no_winner:
+        return nobody_cls
+    return other_cls
+
+
+@numba.njit(cache=True, nogil=True)
 def _apply_one(bids, winners, stamps, i, k, row, bids_k, winners_k, stamps_k, received_s, same,
                table, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update,
                reset):  # fmt: skip
@@ -37,22 +49,8 @@ def _apply_one(bids, winners, stamps, i, k, row, bids_k, winners_k, stamps_k, re
             yi = bids[i, j]
             if zk == zi and yk == yi:
                 continue
-            if zk == k:
-                ck = sender_cls
-            elif zk == i:
-                ck = receiver_cls
-            elif zk == no_winner:
-                ck = nobody_cls
-            else:
-                ck = other_cls
-            if zi == k:
-                ci = sender_cls
-            elif zi == i:
-                ci = receiver_cls
-            elif zi == no_winner:
-                ci = nobody_cls
-            else:
-                ci = other_cls
+            ck = _who(zk, i, k, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls)
+            ci = _who(zi, i, k, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls)
             zk_at = 0 if zk == no_winner else zk
             zi_at = 0 if zi == no_winner else zi
             sk_zk = stamps_k[row, zk_at]
