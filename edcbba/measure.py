@@ -257,7 +257,14 @@ def measure(spec: RunSpec, outcome: Outcome, wall_time_s: float | None = None) -
     ]
     row = spec_columns(spec)
     row.update(_measures(spec, outcome, {a["task"] for a in assignments}))
-    row.update({"wall_time_s": wall_time_s, "error": None, "error_details": None})
+    timed = outcome.log.agent_round_s
+    row.update({
+        "wall_time_s": wall_time_s,
+        "agent_round_mean_s": None if timed is None else timed[0],
+        "agent_round_max_s": None if timed is None else timed[1],
+        "error": None,
+        "error_details": None,
+    })  # fmt: skip
     world = outcome.world
     world_rows = [
         {"run_id": run_id, "kind": "agent", "id": i, "x": float(x), "y": float(y)}

@@ -30,12 +30,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from edcbba.core.bundle import build_bundle
 from edcbba.core.state import NO_WINNER
 from edcbba.messages import DigestMessage, MessageSizes, state_digest
 from edcbba.mission import Mission
 from edcbba.outcome import RoundLog, RunContext, RunLog
-from edcbba.sync import SyncMonitor, _consensus_phase, _observe, _send_phase
+from edcbba.sync import SyncMonitor, _consensus_phase, _observe, _send_phase, build_timed
 
 __all__ = ["MissionMonitor", "run_mission"]
 
@@ -145,7 +144,7 @@ def run_mission(ctx: RunContext, mission: Mission, timeout_s: float | None) -> R
     ctx.env.process(_events_process(ctx, mission))
     process = ctx.env.process(_mission_team(ctx, mission, monitor, timeout_s))
     ctx.env.run(until=process)
-    return monitor.run_log()
+    return monitor.run_log(ctx.clock)
 
 
 def _mission_team(ctx: RunContext, mission: Mission, monitor: MissionMonitor, timeout_s):
@@ -173,8 +172,9 @@ def _mission_team(ctx: RunContext, mission: Mission, monitor: MissionMonitor, ti
             _presume_failures(ctx, mission, last_heard, presumed, timeout_s)
         mission.update_score()
         live = np.flatnonzero(mission.live)
-        for i in live:
-            build_bundle(team.agents[i], ctx.score, ctx.bundle_size)
+        build_timed(ctx, live.tolist())
+        if ctx.clock is not None:
+            ctx.clock.close_round(mission.live)
         seen, last = _observe(team, features, heard, last, round_index, mission.live)
         if ctx.on_round is not None:
             ctx.on_round(round_index, team)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import networkx as nx
+import numpy as np
 import simpy
 
 from edcbba.core.score import TimeDiscountedReward, World
@@ -22,7 +23,7 @@ from edcbba.messages import MessageSizes
 from edcbba.protocols import Protocol
 from netsim import FrameTrace, Port
 
-__all__ = ["Outcome", "RoundLog", "RunContext", "RunLog", "Sent", "Termination"]
+__all__ = ["AgentClock", "Outcome", "RoundLog", "RunContext", "RunLog", "Sent", "Termination"]
 
 
 @dataclass(frozen=True)
@@ -68,6 +69,9 @@ class RunContext:
             driver reads them at the moment of agreement. None: no channel counters.
         broadcasts: the medium's `netsim.Medium.collect_broadcasts`, where it has one:
             the sync driver may switch the medium to whole broadcasts with it.
+        clock: sync mode: time each agent's consensus and bundle on its own
+            (``algorithm.time_agents``); None (the default): the team is computed in
+            bulk and nothing is timed.
     """
 
     env: simpy.Environment
@@ -84,6 +88,49 @@ class RunContext:
     on_round: Callable[[int, TeamState], None] | None = None
     channel_counts: Callable[[], Mapping[str, float | int]] | None = None
     broadcasts: Callable[[], Callable[[], list] | None] | None = None
+    clock: AgentClock | None = None
+
+
+@dataclass
+class AgentClock:
+    """The compute time of one agent in one round: its consensus and its bundle.
+
+    The sync driver adds, per round, each agent's wall-clock time for applying the
+    messages it received (Table 1 and the release of what it was outbid on) and for
+    rebuilding its bundle, each computed for that agent alone. What the protocol does
+    besides (stale evidence, relay pruning, the decision to send) and the channel are
+    not counted.
+
+    Attributes:
+        spent_s: this round's time so far, per agent.
+        total_s: the sum of every closed round's per-agent times.
+        samples: how many (agent, round) times `total_s` sums.
+        max_s: the largest of them.
+    """
+
+    spent_s: np.ndarray
+    total_s: float = 0.0
+    samples: int = 0
+    max_s: float = 0.0
+
+    @classmethod
+    def start(cls, n_agents: int) -> AgentClock:
+        return cls(np.zeros(n_agents))
+
+    def close_round(self, live: np.ndarray | None = None) -> None:
+        """The round's work is done: count each (live) agent's time, start the next."""
+        spent = self.spent_s if live is None else self.spent_s[live]
+        if spent.size:
+            self.total_s += float(spent.sum())
+            self.samples += int(spent.size)
+            self.max_s = max(self.max_s, float(spent.max()))
+        self.spent_s[:] = 0.0
+
+    def summary(self) -> tuple[float, float] | None:
+        """(mean, max) seconds of one agent's round; None before any round."""
+        if not self.samples:
+            return None
+        return self.total_s / self.samples, self.max_s
 
 
 @dataclass
@@ -135,6 +182,8 @@ class RunLog:
         channel_at_agreement: the channel's counters at the moment of agreement (what
             started on the air before it); None if the team never agreed or the driver
             had no channel counters.
+        agent_round_s: the mean and the largest compute time of one agent in one round
+            (`AgentClock`), where the run timed its agents; None otherwise.
     """
 
     convergence_round: int | None
@@ -144,6 +193,7 @@ class RunLog:
     to_agreement: Sent | None
     total: Sent
     channel_at_agreement: Mapping[str, float | int] | None = None
+    agent_round_s: tuple[float, float] | None = None
 
     @property
     def converged(self) -> bool:

@@ -266,6 +266,12 @@ class AlgorithmConfig(Strict):
         default=None,
         description="mission mode: a neighbour silent this long is taken for failed",
     )
+    time_agents: bool = Field(
+        default=False,
+        description="sync mode: time each agent's consensus and bundle on its own, for "
+        "agent_round_mean_s and agent_round_max_s (the run is computed agent by agent: "
+        "the same results, slower)",
+    )
 
     @field_validator("protocol")
     @classmethod

@@ -21,6 +21,7 @@ __all__ = ["SELECTORS", "unread_key_errors"]
 #: to change, if not the first word of those]).
 SELECTORS: dict[str, tuple[Any, ...]] = {
     "algorithm.min_interval_s": (lambda sc: sc.algorithm.mode == "async", "algorithm.mode async"),
+    "algorithm.time_agents": (lambda sc: sc.algorithm.mode == "sync", "algorithm.mode sync"),
     "algorithm.quiet_rounds": (
         lambda sc: sc.algorithm.termination == "quiet" and sc.mission is None,
         "algorithm.termination quiet, without a mission",

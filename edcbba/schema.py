@@ -16,6 +16,7 @@ from dataclasses import dataclass
 __all__ = [
     "AGREEMENT_MEASURES",
     "ERROR_COLUMNS",
+    "MACHINE_MEASURES",
     "MISSION_MEASURES",
     "OPTIONAL_TABLES",
     "RUN_DTYPES",
@@ -137,7 +138,23 @@ RUN_MEASURES = _columns(
         "mission: digests sent only to show an agent is alive (in digests_total too)",
     ),
     ("wall_time_s", "Float64", "wall-clock time of the run on its worker, s"),
+    (
+        "agent_round_mean_s",
+        "Float64",
+        "algorithm.time_agents: one agent's compute time in one round (its consensus and "
+        "its bundle, computed alone), mean over every agent and round up to termination, "
+        "s; NA when not timed",
+    ),
+    (
+        "agent_round_max_s",
+        "Float64",
+        "algorithm.time_agents: the largest of those times, s; NA when not timed",
+    ),
 )
+
+#: Measures of the machine rather than the run: they differ between two runs of the
+#: same scenario and seed, and every other column does not.
+MACHINE_MEASURES = ("wall_time_s", "agent_round_mean_s", "agent_round_max_s")
 
 #: A failed run's error and traceback; last in every runs table.
 ERROR_COLUMNS = _columns(

@@ -21,7 +21,7 @@ from edcbba.core.window_score import TimeWindowReward
 from edcbba.messages import MessageSizes
 from edcbba.mission import Mission, make_plan
 from edcbba.mission_sync import run_mission
-from edcbba.outcome import Outcome, RunContext, RunLog, Termination
+from edcbba.outcome import AgentClock, Outcome, RunContext, RunLog, Termination
 from edcbba.protocols import make_protocol
 from edcbba.spec import RunSpec, replicate_streams
 from edcbba.sync import run_sync
@@ -121,6 +121,7 @@ def _drive(algo, channel, world, mission, team_score, env, medium, observer, on_
         on_round=on_round,
         channel_counts=medium.counts,
         broadcasts=getattr(medium, "collect_broadcasts", None),
+        clock=AgentClock.start(world.n_agents) if algo.time_agents else None,
     )
     if mission is None:
         log = DRIVERS[algo.mode](ctx)

@@ -36,6 +36,7 @@ LATER_DEFAULTS = (
     (("world", "tasks", "types"), None),
     (("world", "tasks", "window_s"), None),
     (("world", "compatibility"), None),
+    (("algorithm", "time_agents"), False),
 )
 
 

@@ -18,21 +18,22 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from time import perf_counter
 
 import numpy as np
 
-from edcbba.core.bundle import build_bundles, release_outbid
+from edcbba.core.bundle import build_bundle, build_bundles, release_outbid
 from edcbba.core.consensus import apply_messages_batch
 from edcbba.core.convergence import team_converged
 from edcbba.core.state import TeamState
 from edcbba.messages import DigestMessage, StateMessage, stack_states, state_digest
-from edcbba.outcome import RoundLog, RunContext, RunLog, Sent, Termination
+from edcbba.outcome import AgentClock, RoundLog, RunContext, RunLog, Sent, Termination
 from edcbba.protocols import Observation, Send
 from edcbba.protocols.features import NoEvidence, NoPruning, SyncFeatures
 from edcbba.sync_bulk import BulkArrivals, apply_broadcasts
 from netsim import Delivery
 
-__all__ = ["SyncMonitor", "apply_arrived", "run_sync"]
+__all__ = ["SyncMonitor", "apply_arrived", "build_timed", "run_sync"]
 
 
 @dataclass
@@ -84,8 +85,9 @@ class SyncMonitor:
         entry.digests += digests
         entry.bytes_sent += bytes_sent
 
-    def run_log(self) -> RunLog:
-        """The record of the run: agreement, length, and what was sent per round."""
+    def run_log(self, clock: AgentClock | None = None) -> RunLog:
+        """The record of the run: agreement, length, what was sent per round and, if
+        the agents were timed (``clock``), their compute time per round."""
         r = self.convergence_round
         total = Sent.of(self.log)
         return RunLog(
@@ -97,6 +99,7 @@ class SyncMonitor:
             to_agreement=None if r is None else Sent.of(self.log[:r]),
             total=total,
             channel_at_agreement=self.at_agreement,
+            agent_round_s=None if clock is None else clock.summary(),
         )
 
 
@@ -188,8 +191,34 @@ def _consensus_phase(
     digests = [[d.payload for d in a if isinstance(d.payload, DigestMessage)] for a in arrived]
     features.pruning.heard(arrived)
     stale = features.evidence.stale(full, n_agents, features.break_ties)
-    apply_arrived(team, full, causes, features.break_ties)
+    if ctx.clock is None:
+        apply_arrived(team, full, causes, features.break_ties)
+    else:
+        # One agent at a time, each timed: the same result as the batch (each agent
+        # reads and writes only its own rows).
+        spent = ctx.clock.spent_s
+        for i, messages in enumerate(full):
+            if messages:
+                started = perf_counter()
+                apply_arrived(team, [messages], causes, features.break_ties)
+                spent[i] += perf_counter() - started
     return _Heard(stale, digests, causes, _moved(team, bids_before, winners_before), full, arrived)
+
+
+def build_timed(ctx: RunContext, agents: Sequence[int]) -> None:
+    """Rebuild these agents' bundles: side by side, or one by one and timed (``ctx.clock``).
+
+    Both give the same bundles (`edcbba.core.bundle.build_bundles`).
+    """
+    team = ctx.team
+    if ctx.clock is None:
+        build_bundles(team, agents, ctx.score, ctx.bundle_size)
+        return
+    spent = ctx.clock.spent_s
+    for i in agents:
+        started = perf_counter()
+        build_bundle(team.agents[i], ctx.score, ctx.bundle_size)
+        spent[i] += perf_counter() - started
 
 
 def _moved(team: TeamState, bids_before: np.ndarray, winners_before: np.ndarray) -> np.ndarray:
@@ -345,7 +374,9 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
         heard = _consensus_phase(ctx, features, round_index, bulk=bulk)
         # Bundle building depends only on y, z and the bundle: unchanged, it adds nothing.
         dirty = np.flatnonzero(heard.dirty)
-        build_bundles(team, dirty.tolist(), ctx.score, ctx.bundle_size)
+        build_timed(ctx, dirty.tolist())
+        if ctx.clock is not None:
+            ctx.clock.close_round()
         seen, last = _observe(team, features, heard, last, round_index)
         if bulk is not None:
             # Every row consensus or a bundle changed (a row changed and changed back
@@ -366,9 +397,11 @@ def _bulk_reader(ctx: RunContext, features: SyncFeatures) -> BulkArrivals | None
     """Whole broadcasts, where the medium offers them and the protocol needs no delivery.
 
     Stale evidence, relay pruning and overhearing read each delivery, and the tie-break
-    is numpy's only; plain CBBA and ED-CBBA read only the states.
+    is numpy's only; plain CBBA and ED-CBBA read only the states. A run that times its
+    agents (``ctx.clock``) computes them one by one, so it reads deliveries.
     """
     plain = (
+        ctx.clock is None and
         type(features.evidence) is NoEvidence
         and type(features.pruning) is NoPruning
         and not features.overhears
@@ -387,4 +420,4 @@ def run_sync(ctx: RunContext) -> RunLog:
     )
     process = ctx.env.process(sync_team(ctx, monitor))
     ctx.env.run(until=process)
-    return monitor.run_log()
+    return monitor.run_log(ctx.clock)

@@ -260,6 +260,10 @@ FOUND = {
         BASE.replace("bundle_size: 2", "bundle_size: 2, min_interval_s: 0.1"),
         ["algorithm.min_interval_s", "algorithm.mode async"],
     ),
+    "time_agents in async": (
+        BASE.replace("bundle_size: 2", "bundle_size: 2, mode: async, time_agents: true"),
+        ["algorithm.time_agents", "algorithm.mode sync"],
+    ),
     "quiet_rounds with oracle": (
         BASE.replace("bundle_size: 2", "bundle_size: 2, termination: oracle, quiet_rounds: 3"),
         ["algorithm.quiet_rounds", "termination quiet"],

@@ -11,6 +11,7 @@ import yaml
 from edcbba.experiment import expand
 from edcbba.run import run_one
 from edcbba.scenario import load_scenario
+from edcbba.schema import MACHINE_MEASURES
 
 SCENARIOS = Path(__file__).parents[2] / "scenarios"
 
@@ -38,7 +39,7 @@ PHY_OVERRIDES: dict[str, dict[str, dict[str, Any]]] = {
 }
 
 #: Columns that measure the machine, not the run.
-UNPINNED = ("wall_time_s",)
+UNPINNED = MACHINE_MEASURES
 
 
 def golden_rows(name: str) -> dict[str, list[dict[str, Any]]]:
