@@ -177,13 +177,12 @@ def _consensus_phase(
             np.zeros(n_agents, dtype=bool), empty, causes, np.ones(n_agents, bool), no_full,
             [[] for _ in range(n_agents)],
         )  # fmt: skip
-    bids_before, winners_before = team.winning_bids.copy(), team.winners.copy()
     if bulk is not None:
-        heard_digests = apply_broadcasts(team, bulk.take(), bulk)
-        dirty = _moved(team, bids_before, winners_before)
+        heard_digests, dirty = apply_broadcasts(team, bulk.take(), bulk)
         nothing: list[list[Delivery]] = [[] for _ in range(n_agents)]
         stale = np.zeros(n_agents, dtype=bool)
         return _Heard(stale, heard_digests, None, dirty, nothing, nothing)
+    bids_before, winners_before = team.winning_bids.copy(), team.winners.copy()
     arrived = [radio.take_arrived() for radio in ctx.radios]
     if absent is not None:
         arrived = [[] if absent[i] else a for i, a in enumerate(arrived)]
@@ -291,16 +290,26 @@ def _observe(
     last: tuple[np.ndarray, np.ndarray],
     round_index: int,
     live: np.ndarray | None = None,
+    touched: np.ndarray | None = None,
 ) -> tuple[_Observed, tuple[np.ndarray, np.ndarray]]:
     """What every agent observes once its bundle is built, and the state its messages carry.
 
     ``last`` is the (y, z) of the last round in which some agent changed; an agent
     changed if its row differs from it (``live``, mission mode: only live agents count).
+    ``touched``: the only agents whose rows this round may have written (consensus or
+    bundle); every other row is the previous round's, which equals ``last`` (it was
+    taken then, or no row differed from it), so only these are compared.
     """
     last_bids, last_winners = last
-    changed = np.any(team.winning_bids != last_bids, axis=1) | np.any(
-        team.winners != last_winners, axis=1
-    )
+    if touched is None:
+        changed = np.any(team.winning_bids != last_bids, axis=1) | np.any(
+            team.winners != last_winners, axis=1
+        )
+    else:
+        changed = np.zeros(len(team.agents), dtype=bool)
+        changed[touched] = np.any(team.winning_bids[touched] != last_bids[touched], axis=1) | (
+            np.any(team.winners[touched] != last_winners[touched], axis=1)
+        )
     if live is not None:
         changed &= live
     covered = features.pruning.covered(team, changed, last_bids, last_winners, heard.causes)
@@ -377,7 +386,7 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
         build_timed(ctx, dirty.tolist())
         if ctx.clock is not None:
             ctx.clock.close_round()
-        seen, last = _observe(team, features, heard, last, round_index)
+        seen, last = _observe(team, features, heard, last, round_index, touched=dirty)
         if bulk is not None:
             # Every row consensus or a bundle changed (a row changed and changed back
             # keeps its hash).

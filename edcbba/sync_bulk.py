@@ -75,7 +75,7 @@ class BulkArrivals:
 
 def apply_broadcasts(
     team: TeamState, broadcasts: Sequence[Broadcast], bulk: BulkArrivals
-) -> list[list[DigestMessage]]:
+) -> tuple[list[list[DigestMessage]], np.ndarray]:
     """Consensus phase on a round's broadcasts, as `edcbba.sync.apply_arrived` on deliveries.
 
     Each receiver's full messages are applied in (sender, send time) order, the order
@@ -88,7 +88,8 @@ def apply_broadcasts(
     bundles are built (`BulkArrivals.refresh`). Table 1 as written: no tie-break.
 
     Returns:
-        Per agent, the digest beacons it heard (in the same order).
+        Per agent, the digest beacons it heard (in the same order); and per agent,
+        whether its winning bids or winners differ from before the round.
     """
     n_agents = len(team.agents)
     digests: list[list[DigestMessage]] = [[] for _ in range(n_agents)]
@@ -100,7 +101,7 @@ def apply_broadcasts(
             for receiver in b.receivers.tolist():
                 digests[receiver].append(b.payload)
     if not full:
-        return digests
+        return digests, np.zeros(n_agents, dtype=bool)
     sizes = np.fromiter((b.receivers.size for b in full), dtype=np.int64, count=len(full))
     receivers = np.concatenate([b.receivers for b in full]).astype(np.int64, copy=False)
     which = np.repeat(np.arange(len(full)), sizes)
@@ -122,7 +123,7 @@ def apply_broadcasts(
         mine = pair_group == g if len(distinct) > 1 else slice(None)
         sender_hash[mine] = bulk.of_snapshot(snapshot)[senders[mine]]
 
-    apply_round(
+    moved = apply_round(
         team, receivers, senders, arrivals_s, order, bulk.digests, sender_hash, distinct, pair_group
     )
-    return digests
+    return digests, moved

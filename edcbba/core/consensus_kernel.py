@@ -116,10 +116,13 @@ def _release(bids, winners, i, bundle, bundle_len, path, path_len, no_winner):
 def _round_kernel(bids, winners, stamps, receivers, senders, rows, received_s, order, digests,
                   sender_hash, bids_k, winners_k, stamps_k, bundle, bundle_len, path, path_len,
                   table, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update,
-                  reset):  # fmt: skip
+                  reset, before_bids, before_winners):  # fmt: skip
     n_agents = bids.shape[0]
     changed = np.zeros(n_agents, dtype=np.bool_)
     released = np.zeros(n_agents, dtype=np.bool_)
+    # Row ``slot[i]`` of the ``before_`` buffers: receiver i's (y, z) before the round.
+    slot = np.full(n_agents, -1, dtype=np.int64)
+    used = 0
     for p in order:
         i = receivers[p]
         same = (
@@ -127,18 +130,33 @@ def _round_kernel(bids, winners, stamps, receivers, senders, rows, received_s, o
             and digests[i, 0] == sender_hash[p, 0]
             and (digests[i, 1] == sender_hash[p, 1])
         )
+        if not same and slot[i] < 0:
+            slot[i] = used
+            before_bids[used] = bids[i]
+            before_winners[used] = winners[i]
+            used += 1
         if _apply_one(bids, winners, stamps, i, senders[p], rows[p], bids_k, winners_k, stamps_k,
                       received_s[p], same, table, no_winner, sender_cls, receiver_cls,
                       nobody_cls, other_cls, update, reset):  # fmt: skip
             changed[i] = True
             if _release(bids, winners, i, bundle, bundle_len, path, path_len, no_winner):
                 released[i] = True
-    return released
+    # Moved: a row that differs from what it was before the round (changed and changed
+    # back is not), as `edcbba.sync._moved` compares.
+    moved = np.zeros(n_agents, dtype=np.bool_)
+    for i in range(n_agents):
+        if changed[i]:
+            r = slot[i]
+            for j in range(bids.shape[1]):
+                if bids[i, j] != before_bids[r, j] or winners[i, j] != before_winners[r, j]:
+                    moved[i] = True
+                    break
+    return released, moved
 
 
 def apply_round(
     team, receivers, senders, received_s, order, digests, sender_hash, snapshots, groups
-) -> None:
+) -> np.ndarray:
     """A whole round of `edcbba.sync_bulk.apply_broadcasts` in one loop, releases included.
 
     Message b is sender ``senders[b]``'s row of snapshot ``groups[b]`` (of
@@ -147,6 +165,9 @@ def apply_round(
     (`release_outbid`, on array copies of the bundles and paths, written back to the
     agents it changed); a receiver changed earlier in the round is not compared by hash
     again. Table 1 as written (no tie-break).
+
+    Returns:
+        Per agent: do its winning bids or winners differ from before the round?
     """
     agents = team.agents
     n_agents = len(agents)
@@ -166,12 +187,18 @@ def apply_round(
         stacked = (np.concatenate(arrays) for arrays in zip(*snapshots, strict=True))
         bids_k, winners_k, stamps_k = stacked
         rows = groups * n_agents + senders
-    released = _round_kernel(
+    # Room for the rows the table reads of every receiver (at most one per receiver).
+    room = min(n_agents, np.unique(receivers).size)
+    n_tasks = team.winning_bids.shape[1]
+    before_bids = np.empty((room, n_tasks), dtype=team.winning_bids.dtype)
+    before_winners = np.empty((room, n_tasks), dtype=team.winners.dtype)
+    released, moved = _round_kernel(
         team.winning_bids, team.winners, team.timestamps, receivers, senders, rows,
         received_s, order, digests, sender_hash, bids_k, winners_k, stamps_k, bundle,
         bundle_len, path, path_len, _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER,
-        UPDATE, RESET,
+        UPDATE, RESET, before_bids, before_winners,
     )  # fmt: skip
     for n in np.flatnonzero(released).tolist():
         agents[n].bundle[:] = bundle[n, : bundle_len[n]].tolist()
         agents[n].path[:] = path[n, : path_len[n]].tolist()
+    return moved

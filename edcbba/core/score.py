@@ -56,6 +56,11 @@ class World:
         return int(self.task_positions_m.shape[0])
 
 
+#: Cells of one batched gains grid (`TimeDiscountedReward.marginal_gains_many`): 2 MiB of
+#: float64, so that its temporaries stay in cache.
+GRID_CELLS = 1 << 18
+
+
 class TimeDiscountedReward:
     """The default score of DESIGN.md, with distances precomputed once per world."""
 
@@ -139,9 +144,14 @@ class TimeDiscountedReward:
         for a in empty:  # the paper's expression for an empty path, as `_gains` has it
             gains[a], positions[a] = self._gains(agents[a], ())
         rows = [a for a, path in enumerate(paths) if path]
-        if rows:
-            g, q = self._gains_padded([agents[a] for a in rows], [paths[a] for a in rows])
-            gains[rows], positions[rows] = g, q
+        # In chunks whose (rows, stops, tasks) grids stay in cache: each row is computed
+        # on its own anyway, and larger grids cost page faults and memory traffic.
+        longest = max((len(paths[a]) for a in rows), default=0)
+        chunk = max(1, GRID_CELLS // ((longest + 1) * n_tasks))
+        for start in range(0, len(rows), chunk):
+            part = rows[start : start + chunk]
+            g, q = self._gains_padded([agents[a] for a in part], [paths[a] for a in part])
+            gains[part], positions[part] = g, q
         if self._compatible is not None:
             gains = np.where(self._compatible[np.asarray(agents)], gains, 0.0)
         return gains, positions
@@ -149,13 +159,21 @@ class TimeDiscountedReward:
     def _gains_padded(
         self, agents: Sequence[int], paths: Sequence[Sequence[int]]
     ) -> tuple[np.ndarray, np.ndarray]:
-        """`_gains` for agents with non-empty paths, batched (see `marginal_gains_many`)."""
+        """`_gains` for agents with non-empty paths, batched (see `marginal_gains_many`).
+
+        The grids are built and reduced by compiled loops (`edcbba.core.gains_kernel`),
+        exponentiated by numpy, in `_gains`' order of operations.
+        """
+        # Imported here: numba's import is heavy, and edcbba.core stays numpy only until
+        # a batch is built.
+        from edcbba.core.gains_kernel import best_insertions, exponents  # noqa: PLC0415
+
         lam = self._discount
-        n_rows, n_tasks = len(agents), self._values.shape[0]
-        lengths = np.array([len(path) for path in paths])
+        n_rows = len(agents)
+        lengths = np.array([len(path) for path in paths], dtype=np.int64)
         longest = int(lengths.max())
         agent_idx = np.asarray(agents, dtype=np.intp)
-        speed = self.world.agent_speeds_mps[agent_idx].astype(np.float64)[:, None, None]
+        speeds = self.world.agent_speeds_mps[agent_idx].astype(np.float64)
         path_idx = np.zeros((n_rows, longest), dtype=np.intp)
         times = np.zeros((n_rows, longest))
         for a, path in enumerate(paths):
@@ -164,28 +182,11 @@ class TimeDiscountedReward:
         real = np.arange(longest)[None, :] < lengths[:, None]
         rewards = np.where(real, self._values[path_idx] * np.exp(-lam * times), 0.0)
         # Padding at the end of the path: zeros that the reversed cumulative sum passes.
-        after = np.cumsum(rewards[:, ::-1], axis=1)[:, ::-1]
-        from_stop_m = np.zeros((n_rows, longest + 1, n_tasks))
-        from_stop_m[:, 0] = self._agent_task_m[agent_idx]
-        from_stop_m[:, 1:] = self._task_task_m[path_idx]
-        depart_s = np.empty((n_rows, longest + 1))
-        depart_s[:, 0] = self._available[agent_idx]
-        depart_s[:, 1:] = times + self._durations[path_idx]
-        grid = self._values * np.exp(-lam * (depart_s[:, :, None] + from_stop_m / speed))
-        old_leg_m = np.take_along_axis(from_stop_m[:, :longest], path_idx[:, :, None], axis=2)
-        delta_s = (from_stop_m[:, :longest] + from_stop_m[:, 1:] - old_leg_m) / speed
-        delta_s += self._durations
-        grid[:, :longest] += np.where(
-            real[:, :, None], np.expm1(-lam * delta_s) * after[:, :, None], 0.0
-        )
-        # Insertion points past the end of a path do not exist.
-        beyond = np.arange(longest + 1)[None, :] > lengths[:, None]
-        grid[beyond] = -np.inf
-        positions = np.argmax(grid, axis=1)
-        best = np.take_along_axis(grid, positions[:, None, :], axis=1)[:, 0]
-        for a, path in enumerate(paths):
-            best[a, list(path)] = 0.0
-        return best, positions
+        after = np.ascontiguousarray(np.cumsum(rewards[:, ::-1], axis=1)[:, ::-1])
+        own, later = exponents(agent_idx, path_idx, lengths, times, speeds, self._available,
+                               self._durations, self._agent_task_m, self._task_task_m, lam)  # fmt: skip
+        return best_insertions(np.exp(own), np.expm1(later), after, self._values, path_idx,
+                               lengths)  # fmt: skip
 
     def _gains(self, agent: int, path: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
         speed = float(self.world.agent_speeds_mps[agent])

@@ -48,7 +48,7 @@ def test_a_whole_round_in_one_loop_equals_the_deliveries_applied_step_by_step(se
     snapshot (a late message), the other half from this round's.
     """
     from edcbba.messages import StateMessage, row_digests
-    from edcbba.sync import apply_arrived
+    from edcbba.sync import _moved, apply_arrived
     from edcbba.sync_bulk import BulkArrivals, apply_broadcasts
     from netsim import Broadcast, Delivery
 
@@ -81,7 +81,10 @@ def test_a_whole_round_in_one_loop_equals_the_deliveries_applied_step_by_step(se
     for mine in snapshots:
         bulk.snapshots[id(mine[0])] = (mine[0], row_digests(mine[0], mine[1],
                                                            np.arange(n_agents)))  # fmt: skip
-    apply_broadcasts(bulk_team, broadcasts, bulk)
+    before = (bulk_team.winning_bids.copy(), bulk_team.winners.copy())
+    _, moved = apply_broadcasts(bulk_team, broadcasts, bulk)
+    # The rows the round moved, as the deliveries path finds them by comparing.
+    np.testing.assert_array_equal(moved, _moved(bulk_team, *before))
     for name in ("winning_bids", "winners", "timestamps"):
         np.testing.assert_array_equal(getattr(bulk_team, name), getattr(plain_team, name))
     for a, b in zip(bulk_team.agents, plain_team.agents, strict=True):
