@@ -318,20 +318,34 @@ class Medium:
             (then nothing changes).
         """
         transmitter = self._transmitter
-        if not isinstance(transmitter, DirectTransmitter) or not isinstance(self.observer, NoTrace):
+        # A trace records each frame's deliveries (`FrameTrace` is a `NoTrace` too).
+        if not isinstance(transmitter, DirectTransmitter) or type(self.observer) is not NoTrace:
             return None
-        self._broadcasts: list[Broadcast] = []
-        transmitter.bulk = self._deliver_bulk
+        self._in_flight: list[tuple[float, Broadcast]] = []
+        transmitter.bulk = self._in_flight
         return self._take_broadcasts
 
     def _take_broadcasts(self) -> list[Broadcast]:
-        taken, self._broadcasts = self._broadcasts, []
-        return taken
+        """The broadcasts whose frame has ended by now, in the order of their ends.
 
-    def _deliver_bulk(self, event: simpy.Event) -> None:
-        broadcast: Broadcast = event.value
-        self._broadcasts.append(broadcast)
-        self.counters.receptions += int(broadcast.receivers.size)
+        No event is scheduled per frame: a frame that ended by now is delivered, as
+        the frame's end event would have fired before this call (the reader runs after
+        the instant's frames; frames started now end later). Ties in end time keep
+        their sending order, as SimPy's events of one instant do.
+        """
+        now = self.env.now
+        flight = self._in_flight
+        if not flight:
+            return []
+        if all(end <= now for end, _ in flight):
+            ended, flight[:] = list(flight), []
+        else:
+            ended = [f for f in flight if f[0] <= now]
+            flight[:] = [f for f in flight if f[0] > now]
+        ended.sort(key=lambda f: f[0])  # stable: sending order within an end time
+        taken = [broadcast for _, broadcast in ended]
+        self.counters.receptions += sum(int(b.receivers.size) for b in taken)
+        return taken
 
     def _deliver(self, event: simpy.Event) -> None:
         deliveries: list[Delivery] = event.value

@@ -61,13 +61,19 @@ class DirectTransmitter:
         self._observer = observer
         self._before_frame = before_frame
         self._tx_end_s = [0.0] * topology.n_nodes
-        #: When set (`netsim.medium.Medium.collect_broadcasts`): the callback a frame's end
-        #: hands one `Broadcast` to, instead of a list of deliveries to ``deliver``.
-        self.bulk: Deliver | None = None
+        #: When set (`netsim.medium.Medium.collect_broadcasts`): the list each frame
+        #: appends ``(end_s, Broadcast)`` to, instead of scheduling its deliveries.
+        self.bulk: list[tuple[float, Broadcast]] | None = None
+        # Whole broadcasts on a static topology: per (sender, airtime), airtime + the
+        # propagation delay to each neighbour, computed once.
+        self._offsets: dict[tuple[int, float], np.ndarray] = {}
 
     def send(self, sender: int, payload: object, size_bytes: int) -> None:
         """Put one frame of `sender` on the air now."""
         size = check_size(size_bytes)
+        if self.bulk is not None and self._before_frame is None:
+            self._send_whole(sender, payload, size)
+            return
         now = self.env.now
         if self._before_frame is not None:
             self._before_frame(sender)
@@ -103,17 +109,46 @@ class DirectTransmitter:
         end_s = airtime + topology.max_delay_s[sender]
         if self.bulk is not None:
             arrivals_s = now + (airtime + delays_s)
-            frame_end = self.env.timeout(
-                end_s, value=Broadcast(sender, payload, size, now, receivers, arrivals_s)
-            )
-            frame_end.callbacks.append(self.bulk)
-            observer.finished(index, frame_end)
+            broadcast = Broadcast(sender, payload, size, now, receivers, arrivals_s)
+            self.bulk.append((now + end_s, broadcast))
             return
         arrivals = (now + (airtime + delays_s)).tolist()
         deliveries = make_deliveries(sender, receivers.tolist(), payload, size, now, arrivals)
         frame_end = self.env.timeout(end_s, value=deliveries)
         frame_end.callbacks.append(self._deliver)
         observer.finished(index, frame_end)
+
+    def _send_whole(self, sender: int, payload: object, size: int) -> None:
+        """`send` for a reader of whole broadcasts on a static topology, untraced.
+
+        The same counters, loss draws, arrivals and end time as `send` (the same
+        expressions on the same values), without the observer's calls (no trace) and
+        with each neighbour's airtime plus delay computed once per sender and size.
+        """
+        now = self.env.now
+        frame_size = size + self.config.header_bytes
+        airtime = self.config.frame_airtime_s(frame_size)
+        counters = self._meter.counters
+        counters.transmissions += 1
+        self._meter.frame(now, frame_size, airtime)
+        if now + airtime > self._tx_end_s[sender]:
+            self._tx_end_s[sender] = now + airtime
+        topology = self._topology
+        counters.drops_range += topology.out_of_range[sender]
+        neighbours = topology.neighbours[sender]
+        receivers = self._loss.surviving(sender, neighbours, now, 8 * frame_size)
+        counters.drops_loss += neighbours.size - receivers.size
+        if receivers.size == 0:
+            return
+        key = (sender, airtime)
+        offsets = self._offsets.get(key)
+        if offsets is None:
+            delays_s = topology.distances_m[sender, neighbours] / self.config.propagation_speed_mps
+            offsets = self._offsets[key] = airtime + delays_s
+        if receivers is not neighbours:
+            offsets = offsets[np.searchsorted(neighbours, receivers)]
+        broadcast = Broadcast(sender, payload, size, now, receivers, now + offsets)
+        self.bulk.append((now + (airtime + topology.max_delay_s[sender]), broadcast))
 
     def when_idle(self, node: int) -> simpy.Event:
         """Return a timeout to the end of `node`'s last frame (now if none is on the air)."""

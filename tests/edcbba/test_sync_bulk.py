@@ -102,3 +102,38 @@ def test_the_medium_offers_whole_broadcasts_only_where_it_makes_no_delivery_obje
     csma = Medium(simpy.Environment(), channel_config_from_mapping({"preset": "wifi-6mbps"}),
                   positions, np.random.default_rng(0))  # fmt: skip
     assert csma.collect_broadcasts() is None
+
+
+def test_a_whole_broadcast_is_handed_out_once_its_frame_has_ended():
+    """As its end event would have delivered it: not while on the air, then with the same
+    arrivals the deliveries carry; receptions count when it is handed out."""
+    import simpy
+
+    from netsim import FrameTrace, channel_config_from_mapping
+
+    positions = np.array([[0.0, 0.0], [5.0, 0.0], [9.0, 0.0], [50.0, 0.0]])
+    config = channel_config_from_mapping({"range_m": 10, "bitrate_bps": 1000})
+    bulk, plain = (Medium(simpy.Environment(), config, positions, np.random.default_rng(0))
+                   for _ in range(2))  # fmt: skip
+    take = bulk.collect_broadcasts()
+    for medium in (bulk, plain):
+        medium.radio(0).send("first", 10)  # 80 ms on the air at 1 kb/s
+        medium.radio(2).send("second", 5)
+    bulk.env.run(until=0.03)  # both on the air (40 and 80 ms)
+    assert take() == [] and bulk.counts()["receptions"] == 0
+    bulk.env.run(until=0.06)
+    got = take()
+    assert [b.payload for b in got] == ["second"]
+    bulk.env.run(until=1.0)
+    plain.env.run(until=1.0)
+    got += take()
+    assert [b.payload for b in got] == ["second", "first"]
+    arrived = [d for r in range(4) for d in plain.radio(r).take_arrived()]
+    for b in got:
+        deliveries = [d for d in arrived if d.sender == b.sender]
+        assert b.receivers.tolist() == [d.receiver for d in deliveries]
+        assert b.arrivals_s.tolist() == [d.arrival_s for d in deliveries]
+    assert bulk.counts() == plain.counts()
+    traced = Medium(simpy.Environment(), config, positions, np.random.default_rng(0),
+                    FrameTrace(4))  # fmt: skip
+    assert traced.collect_broadcasts() is None
