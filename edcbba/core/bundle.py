@@ -63,8 +63,11 @@ def build_bundles(
     active = [team.agents[i] for i in agents if len(team.agents[i].bundle) < bundle_size]
     while active:
         index = np.array([state.index for state in active], dtype=np.int64)
-        gains, positions = score.marginal_gains_many(index.tolist(), [s.path for s in active])
         y, z = bids[index], winners[index]
+        # Only gains that can beat the current bids are computed.
+        gains, positions = score.marginal_gains_many(
+            index.tolist(), [s.path for s in active], at_least=y
+        )
         beats = (gains > y) | ((gains == y) & (z != NO_WINNER) & (index[:, None] < z))
         for a, state in enumerate(active):
             if state.bundle:

@@ -20,69 +20,85 @@ __all__ = ["best_insertions", "exponents"]
 
 @numba.njit(cache=True, nogil=True)
 def exponents(agents, path_idx, lengths, times, speeds, available, durations, agent_task_m,
-              task_task_m, lam):  # fmt: skip
+              task_task_m, lam, columns, column_start):  # fmt: skip
     """The exponents of a task's own reward and of the later tasks' discount, per stop.
 
     Row a, stop n (0: the agent's start; n > 0: after the path's n-th task), task t:
-    ``own[a, n, t] = -lam * (depart_n + leg_nt / v)`` and, for n below the path's length,
-    ``later[a, n, t] = -lam * ((leg_nt + leg_t,next - leg_n,next) / v + d_t)``.
+    ``own = -lam * (depart_n + leg_nt / v)`` and, for n below the path's length,
+    ``later = -lam * ((leg_nt + leg_t,next - leg_n,next) / v + d_t)``. Only row a's
+    tasks ``columns[column_start[a]:column_start[a + 1]]`` are computed; each row's
+    block is (stops x those tasks), the rows one after the other, in flat arrays.
+
+    Returns:
+        ``own``, ``later`` and the offsets of each row's block in them.
     """
     n_rows = path_idx.shape[0]
-    longest = path_idx.shape[1]
-    n_tasks = agent_task_m.shape[1]
     neg = -lam
-    own = np.empty((n_rows, longest + 1, n_tasks))
-    later = np.zeros((n_rows, longest, n_tasks))
+    own_at = np.zeros(n_rows + 1, dtype=np.int64)
+    later_at = np.zeros(n_rows + 1, dtype=np.int64)
+    for a in range(n_rows):
+        width = column_start[a + 1] - column_start[a]
+        own_at[a + 1] = own_at[a] + (lengths[a] + 1) * width
+        later_at[a + 1] = later_at[a] + lengths[a] * width
+    own = np.empty(own_at[n_rows])
+    later = np.empty(later_at[n_rows])
     for a in range(n_rows):
         agent = agents[a]
         speed = speeds[a]
         length = lengths[a]
+        first = column_start[a]
+        width = column_start[a + 1] - first
         for n in range(length + 1):
             if n == 0:
                 depart = available[agent]
             else:
                 depart = times[a, n - 1] + durations[path_idx[a, n - 1]]
-            for t in range(n_tasks):
+            at = own_at[a] + n * width
+            for c in range(width):
+                t = columns[first + c]
                 leg = agent_task_m[agent, t] if n == 0 else task_task_m[path_idx[a, n - 1], t]
-                own[a, n, t] = neg * (depart + leg / speed)
+                own[at + c] = neg * (depart + leg / speed)
             if n < length:
                 following = path_idx[a, n]
-                for t in range(n_tasks):
+                old = (
+                    agent_task_m[agent, following]
+                    if n == 0
+                    else task_task_m[path_idx[a, n - 1], following]
+                )
+                at = later_at[a] + n * width
+                for c in range(width):
+                    t = columns[first + c]
                     leg = agent_task_m[agent, t] if n == 0 else task_task_m[path_idx[a, n - 1], t]
-                    old = (
-                        agent_task_m[agent, following]
-                        if n == 0
-                        else task_task_m[path_idx[a, n - 1], following]
-                    )
                     delta = (leg + task_task_m[following, t] - old) / speed
                     delta += durations[t]
-                    later[a, n, t] = neg * delta
-        for n in range(length + 1, longest + 1):
-            for t in range(n_tasks):
-                own[a, n, t] = 0.0
-    return own, later
+                    later[at + c] = neg * delta
+    return own, later, own_at, later_at
 
 
 @numba.njit(cache=True, nogil=True)
-def best_insertions(own_exp, later_expm1, after, values, path_idx, lengths):
-    """Each task's gain at its best insertion, and where: the first best stop on ties.
+def best_insertions(own_exp, later_expm1, own_at, later_at, after, values, path_idx, lengths,
+                    columns, column_start, n_tasks):  # fmt: skip
+    """Each computed task's gain at its best insertion, and where: the first best stop.
 
     ``gain[a, n, t] = c_t exp(own) + expm1(later) * after[a, n]`` (the second term only
-    below the path's length); tasks already on the path get 0.
+    below the path's length); tasks already on the path get 0, tasks not computed
+    ``-inf``.
     """
-    n_rows = own_exp.shape[0]
-    n_tasks = own_exp.shape[2]
-    best = np.empty((n_rows, n_tasks))
+    n_rows = path_idx.shape[0]
+    best = np.full((n_rows, n_tasks), -np.inf)
     positions = np.zeros((n_rows, n_tasks), dtype=np.int64)
     for a in range(n_rows):
         length = lengths[a]
-        for t in range(n_tasks):
+        first = column_start[a]
+        width = column_start[a + 1] - first
+        for c in range(width):
+            t = columns[first + c]
             top = -np.inf
             where = 0
             for n in range(length + 1):
-                gain = values[t] * own_exp[a, n, t]
+                gain = values[t] * own_exp[own_at[a] + n * width + c]
                 if n < length:
-                    gain += later_expm1[a, n, t] * after[a, n]
+                    gain += later_expm1[later_at[a] + n * width + c] * after[a, n]
                 if gain > top:
                     top = gain
                     where = n

@@ -77,6 +77,7 @@ class TimeDiscountedReward:
         available = world.agent_available_s
         self._available = np.zeros(world.n_agents) if available is None else available
         self._compatible = world.compatible
+        self._bounds: np.ndarray | None = None  # `reach_bounds`, filled per agent
 
     def arrival_times_s(self, agent: int, path: Sequence[int]) -> np.ndarray:
         """Arrival time at each task of ``path``, in path order."""
@@ -129,13 +130,23 @@ class TimeDiscountedReward:
         return self.arrival_times_s(agent, path)
 
     def marginal_gains_many(
-        self, agents: Sequence[int], paths: Sequence[Sequence[int]]
+        self,
+        agents: Sequence[int],
+        paths: Sequence[Sequence[int]],
+        at_least: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """`marginal_gains` of several agents at once: (A, N_t) gains and positions.
 
-        The same expressions, element for element, on arrays padded to the longest
-        path (padding adds nothing and never wins an insertion), so every value is bit
-        for bit the one `marginal_gains` gives agent by agent.
+        The same expressions, element for element, so every value is bit for bit the
+        one `marginal_gains` gives agent by agent.
+
+        Args:
+            agents: the agents.
+            paths: each one's path.
+            at_least: (A, N_t), optional: only gains that may reach these values are
+                wanted. A task whose gain is surely below (a gain never exceeds the
+                task's reward reached straight from the agent's start, `reach_bounds`)
+                is not computed and gets ``-inf``, its position 0.
         """
         n_tasks = self._values.shape[0]
         gains = np.empty((len(agents), n_tasks))
@@ -144,25 +155,53 @@ class TimeDiscountedReward:
         for a in empty:  # the paper's expression for an empty path, as `_gains` has it
             gains[a], positions[a] = self._gains(agents[a], ())
         rows = [a for a, path in enumerate(paths) if path]
-        # In chunks whose (rows, stops, tasks) grids stay in cache: each row is computed
-        # on its own anyway, and larger grids cost page faults and memory traffic.
+        wanted = None
+        if at_least is not None and rows:
+            bounds = self.reach_bounds(np.asarray(agents)[rows])
+            wanted = bounds >= np.asarray(at_least)[rows]
+        # In chunks whose grids stay in cache: each row is computed on its own anyway,
+        # and larger grids cost page faults and memory traffic.
         longest = max((len(paths[a]) for a in rows), default=0)
         chunk = max(1, GRID_CELLS // ((longest + 1) * n_tasks))
         for start in range(0, len(rows), chunk):
             part = rows[start : start + chunk]
-            g, q = self._gains_padded([agents[a] for a in part], [paths[a] for a in part])
+            mask = None if wanted is None else wanted[start : start + chunk]
+            g, q = self._gains_padded([agents[a] for a in part], [paths[a] for a in part], mask)
             gains[part], positions[part] = g, q
         if self._compatible is not None:
             gains = np.where(self._compatible[np.asarray(agents)], gains, 0.0)
         return gains, positions
 
+    def reach_bounds(self, agents: np.ndarray) -> np.ndarray:
+        """(A, N_t): no gain of these agents on a task exceeds this, whatever the path.
+
+        A task inserted anywhere is reached no sooner than straight from the agent's
+        start (the triangle inequality; durations and waits only add), and the detour
+        it causes only lowers the later tasks' rewards, so its gain is at most
+        ``c_t exp(-discount (available + |a_i - x_t| / v_i))``: that value, raised by a
+        margin far above rounding (1e-9 relative and absolute).
+        """
+        cache = self._bounds
+        if cache is None:
+            cache = self._bounds = np.full(self._agent_task_m.shape, np.nan)
+        missing = [i for i in np.unique(agents).tolist() if np.isnan(cache[i, 0])]
+        if missing:
+            speed = self.world.agent_speeds_mps[missing][:, None]
+            reach_s = self._available[missing][:, None] + self._agent_task_m[missing] / speed
+            cache[missing] = self._values * np.exp(-self._discount * reach_s) * (1 + 1e-9) + 1e-9
+        return cache[agents]
+
     def _gains_padded(
-        self, agents: Sequence[int], paths: Sequence[Sequence[int]]
+        self,
+        agents: Sequence[int],
+        paths: Sequence[Sequence[int]],
+        wanted: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """`_gains` for agents with non-empty paths, batched (see `marginal_gains_many`).
 
         The grids are built and reduced by compiled loops (`edcbba.core.gains_kernel`),
-        exponentiated by numpy, in `_gains`' order of operations.
+        exponentiated by numpy, in `_gains`' order of operations; ``wanted`` (rows x
+        N_t), if given: only these tasks, the others ``-inf``.
         """
         # Imported here: numba's import is heavy, and edcbba.core stays numpy only until
         # a batch is built.
@@ -183,10 +222,20 @@ class TimeDiscountedReward:
         rewards = np.where(real, self._values[path_idx] * np.exp(-lam * times), 0.0)
         # Padding at the end of the path: zeros that the reversed cumulative sum passes.
         after = np.ascontiguousarray(np.cumsum(rewards[:, ::-1], axis=1)[:, ::-1])
-        own, later = exponents(agent_idx, path_idx, lengths, times, speeds, self._available,
-                               self._durations, self._agent_task_m, self._task_task_m, lam)  # fmt: skip
-        return best_insertions(np.exp(own), np.expm1(later), after, self._values, path_idx,
-                               lengths)  # fmt: skip
+        n_tasks = self._values.shape[0]
+        if wanted is None:
+            columns = np.tile(np.arange(n_tasks), n_rows)
+            column_start = np.arange(n_rows + 1) * n_tasks
+        else:
+            columns = np.nonzero(wanted)[1]
+            column_start = np.concatenate(([0], np.cumsum(wanted.sum(axis=1))))
+        own, later, own_at, later_at = exponents(
+            agent_idx, path_idx, lengths, times, speeds, self._available, self._durations,
+            self._agent_task_m, self._task_task_m, lam, columns, column_start,
+        )  # fmt: skip
+        return best_insertions(np.exp(own), np.expm1(later), own_at, later_at, after,
+                               self._values, path_idx, lengths, columns, column_start,
+                               n_tasks)  # fmt: skip
 
     def _gains(self, agent: int, path: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
         speed = float(self.world.agent_speeds_mps[agent])

@@ -79,3 +79,30 @@ def test_bundles_built_together_equal_bundles_built_one_by_one(seed, varied):
     for a, b in zip(together.agents, apart.agents, strict=True):
         assert a.bundle == b.bundle and a.path == b.path
     assert any(len(together.agents[i].bundle) > 1 for i in dirty)
+
+
+@pytest.mark.parametrize("varied", [False, True])
+@pytest.mark.parametrize("seed", range(6))
+def test_gains_wanted_at_least_a_floor_are_every_gain_that_reaches_it(seed, varied):
+    """`at_least` only skips gains below the floor: every gain at or above it is computed,
+    bit for bit; floors at, just above and just below the true gains."""
+    rng = np.random.default_rng(200 + seed)
+    world = _world(rng, 7, 30, varied)
+    score = TimeDiscountedReward(world)
+    agents = list(range(7))
+    paths = [[int(t) for t in rng.permutation(30)[: rng.integers(0, 6)]] for _ in agents]
+    full, where = score.marginal_gains_many(agents, paths)
+    bounds = score.reach_bounds(np.asarray(agents))
+    assert np.all(full <= bounds)
+    scale = rng.choice([1.0, 1.0 + 1e-15, 1.0 - 1e-15, 0.5, 3.0], size=full.shape)
+    floor = full * scale
+    pruned, at = score.marginal_gains_many(agents, paths, at_least=floor)
+    reached = full >= floor
+    np.testing.assert_array_equal(pruned[reached], full[reached])
+    on_path = np.zeros_like(reached)
+    for a, path in enumerate(paths):
+        on_path[a, path] = True
+    computed = reached & (full != 0.0) & ~on_path
+    np.testing.assert_array_equal(at[computed], where[computed])
+    assert np.all((pruned == full) | (pruned == -np.inf) | (pruned == 0.0))
+    assert (pruned == -np.inf).any()  # some were skipped
