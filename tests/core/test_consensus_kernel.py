@@ -39,9 +39,12 @@ def _team_with_bundles(seed, n_agents, n_tasks, k):
     return team
 
 
+@pytest.mark.parametrize("n_tasks", [30, 150])
 @pytest.mark.parametrize("two_snapshots", [False, True])
 @pytest.mark.parametrize("seed", range(10))
-def test_a_whole_round_in_one_loop_equals_the_deliveries_applied_step_by_step(seed, two_snapshots):
+def test_a_whole_round_in_one_loop_equals_the_deliveries_applied_step_by_step(
+    seed, two_snapshots, n_tasks
+):
     """Releases included: bundles and paths as `apply_arrived` leaves them.
 
     With ``two_snapshots`` half of the senders' messages come from an earlier round's
@@ -52,7 +55,7 @@ def test_a_whole_round_in_one_loop_equals_the_deliveries_applied_step_by_step(se
     from edcbba.sync_bulk import BulkArrivals, apply_broadcasts
     from netsim import Broadcast, Delivery
 
-    n_agents, n_tasks, k = 10, 30, 4
+    n_agents, k = 10, 4
     rng = np.random.default_rng(1000 + seed)
     snapshots = []
     for extra in (50, 70):
@@ -71,6 +74,10 @@ def test_a_whole_round_in_one_loop_equals_the_deliveries_applied_step_by_step(se
     bulk_team, plain_team = (_team_with_bundles(seed, n_agents, n_tasks, k) for _ in range(2))
     for team in (bulk_team, plain_team):
         team.winning_bids[0], team.winners[0] = snapshot[0][1], snapshot[1][1]
+        # Others share only their first tasks with a sender's view.
+        for r in (2, 3, 4):
+            team.winning_bids[r, :64] = snapshot[0][r + 1, :64]
+            team.winners[r, :64] = snapshot[1][r + 1, :64]
     arrived = [[] for _ in range(n_agents)]
     for b in broadcasts:
         for r, t in zip(b.receivers.tolist(), b.arrivals_s.tolist(), strict=True):
