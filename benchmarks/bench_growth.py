@@ -2,9 +2,12 @@
 
 CBBA, ED-CBBA and the loss-robust ed-cbba-digest to the quiet rule, sync rounds, ideal
 channel, agents chained 10 m apart in a square of side 2 N_a m, K = 5. Prints rounds,
-seconds per run, milliseconds per round and the peak resident memory of the process
-that ran it (each run in a fresh process, so that the peak is that run's). Usage:
+seconds per run, milliseconds per round, the peak resident memory of the process that
+ran it and the run's own part of it (the peak above the process's after its imports;
+each run in a fresh process, so that the peak is that run's). A second table holds N_a
+and varies N_t (CBBA): memory against the tasks. Usage:
 python benchmarks/bench_growth.py [--agents 25 50 100 200] [--protocols cbba ...]
+    [--tasks-at 100 --tasks 100 200 400 800 1600]
 """
 
 from __future__ import annotations
@@ -30,20 +33,25 @@ import json, resource, sys, time
 from edcbba.run import RunSpec, run_one
 from edcbba.scenario import parse_scenario
 spec = RunSpec(parse_scenario(sys.argv[1]), 0)
+# A small run first: imports, compiled loops and caches are the process's, not the run's.
+run_one(RunSpec(parse_scenario(sys.argv[2]), 0))
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 started = time.perf_counter()
 row = run_one(spec).run
 wall = time.perf_counter() - started
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 print(json.dumps({"rounds": int(row["rounds"]), "wall_s": wall, "peak_mib": peak,
-                  "converged": bool(row["converged"])}))
+                  "run_mib": peak - before, "converged": bool(row["converged"])}))
 """
 
 
-def measure(agents: int, protocol: str) -> dict:
+def measure(agents: int, protocol: str, tasks: int | None = None) -> dict:
     """One run in a fresh interpreter: its rounds, wall time and peak memory."""
-    text = SCENARIO.format(side=2 * agents, agents=agents, tasks=2 * agents, protocol=protocol)
-    out = subprocess.run([sys.executable, "-c", CHILD, text], capture_output=True, text=True,
-                         check=True)  # fmt: skip
+    tasks = 2 * agents if tasks is None else tasks
+    text = SCENARIO.format(side=2 * agents, agents=agents, tasks=tasks, protocol=protocol)
+    small = SCENARIO.format(side=2 * agents, agents=8, tasks=16, protocol=protocol)
+    out = subprocess.run([sys.executable, "-c", CHILD, text, small], capture_output=True,
+                         text=True, check=True)  # fmt: skip
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -51,19 +59,30 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--agents", type=int, nargs="+", default=[25, 50, 100, 200])
     parser.add_argument("--protocols", nargs="+", default=["cbba", "ed-cbba", "ed-cbba-digest"])
+    parser.add_argument("--tasks-at", type=int, default=100, help="N_a of the tasks table")
+    parser.add_argument("--tasks", type=int, nargs="*", default=[100, 200, 400, 800, 1600],
+                        help="N_t of the tasks table (none: no table)")  # fmt: skip
     args = parser.parse_args()
     print("N_t = 2 N_a, K = 5, chained 10 m, square of side 2 N_a m, ideal channel, quiet rule")
-    print(f"{'protocol':14} {'N_a':>5} {'rounds':>6} {'s/run':>8} {'ms/round':>9} "
-          f"{'peak MiB':>9} {'t/t(first)':>10}")  # fmt: skip
+    header = (f"{'rounds':>6} {'s/run':>8} {'ms/round':>9} {'peak MiB':>9} {'run MiB':>8}")
+    print(f"{'protocol':14} {'N_a':>5} {header} {'t/t(first)':>10}")
     for protocol in args.protocols:
         first = None
         for agents in args.agents:
             m = measure(agents, protocol)
             first = first or m["wall_s"]
-            per_round = 1000 * m["wall_s"] / m["rounds"]
-            print(f"{protocol:14} {agents:5d} {m['rounds']:6d} {m['wall_s']:8.2f} "
-                  f"{per_round:9.2f} {m['peak_mib']:9.0f} {m['wall_s'] / first:10.1f}",
-                  flush=True)  # fmt: skip
+            print(f"{protocol:14} {agents:5d} {_row(m)} {m['wall_s'] / first:10.1f}", flush=True)
+    if args.tasks:
+        print(f"\ncbba, N_a = {args.tasks_at}, N_t varied (same layout)")
+        print(f"{'N_t':>5} {header}")
+        for tasks in args.tasks:
+            print(f"{tasks:5d} {_row(measure(args.tasks_at, 'cbba', tasks))}", flush=True)
+
+
+def _row(m: dict) -> str:
+    per_round = 1000 * m["wall_s"] / m["rounds"]
+    return (f"{m['rounds']:6d} {m['wall_s']:8.2f} {per_round:9.2f} {m['peak_mib']:9.0f} "
+            f"{m['run_mib']:8.1f}")  # fmt: skip
 
 if __name__ == "__main__":
     main()
