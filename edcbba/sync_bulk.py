@@ -102,14 +102,19 @@ def apply_broadcasts(
                 digests[receiver].append(b.payload)
     if not full:
         return digests, np.zeros(n_agents, dtype=bool)
+    # Per receiver, by sender then send time; ties keep delivery order. The messages in
+    # (sender, send time) order (a stable sort), then their pairs by receiver (stable
+    # too): the same order as sorting the pairs on all three keys, at a fraction of it.
+    full.sort(key=lambda b: (b.sender, b.sent_s))
     sizes = np.fromiter((b.receivers.size for b in full), dtype=np.int64, count=len(full))
     receivers = np.concatenate([b.receivers for b in full]).astype(np.int64, copy=False)
     which = np.repeat(np.arange(len(full)), sizes)
     senders = np.repeat(np.fromiter((b.sender for b in full), np.int64, len(full)), sizes)
-    sent_s = np.repeat(np.fromiter((b.sent_s for b in full), np.float64, len(full)), sizes)
     arrivals_s = np.concatenate([b.arrivals_s for b in full])
-    # Per receiver, by sender then send time; ties keep delivery order (a stable sort).
-    order = np.lexsort((sent_s, senders, receivers))
+    if n_agents <= np.iinfo(np.uint16).max:
+        order = np.argsort(receivers.astype(np.uint16), kind="stable")  # a radix sort
+    else:
+        order = np.argsort(receivers, kind="stable")
 
     snapshots = [b.payload.snapshot for b in full]
     groups: dict[int, int] = {}
