@@ -217,15 +217,19 @@ class DaskExecutor:
             # The cluster's processes inherit an ignored Ctrl-C: the main process stops them.
             previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if _main_thread() else None
             try:
-                self._cluster = LocalCluster(
-                    n_workers=workers,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                    # A worker that outlives the scheduler at Ctrl-C logs heartbeat
-                    # failures at ERROR; a run's own failure is stored with the run.
-                    silence_logs=logging.CRITICAL,
-                )
+                with warnings.catch_warnings():
+                    # Its HTTP server takes another port when 8787 is taken (another
+                    # cluster on the machine): nothing to report.
+                    warnings.filterwarnings("ignore", message=r"Port \d+ is already in use")
+                    self._cluster = LocalCluster(
+                        n_workers=workers,
+                        threads_per_worker=1,
+                        processes=True,
+                        dashboard_address=None,
+                        # A worker that outlives the scheduler at Ctrl-C logs heartbeat
+                        # failures at ERROR; a run's own failure is stored with the run.
+                        silence_logs=logging.CRITICAL,
+                    )
             finally:
                 if previous is not None:
                     signal.signal(signal.SIGINT, previous)

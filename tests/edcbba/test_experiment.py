@@ -223,3 +223,22 @@ def test_same_world_runs_reject_an_index_out_of_range(point, replicate):
     sc = parse_scenario(SHOWN.replace("  algorithm.protocol: [ed-cbba, cbba]\n", ""))
     with pytest.raises(IndexError):
         experiment.same_world_runs(sc, point, replicate)
+
+
+def test_a_local_cluster_says_nothing_when_its_default_port_is_taken():
+    """Another Dask cluster on the machine holds 8787: ours takes another port, silently."""
+    import socket
+
+    holder = socket.socket()
+    try:
+        holder.bind(("0.0.0.0", 8787))
+        holder.listen()
+    except OSError:
+        pass  # already taken by something else: the same situation
+    code = "from edcbba.experiment import DaskExecutor\nDaskExecutor('local', 1).close()\n"
+    try:
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             timeout=120, check=True)  # fmt: skip
+    finally:
+        holder.close()
+    assert "already in use" not in out.stderr
