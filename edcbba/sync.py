@@ -246,16 +246,51 @@ def _digest_checks(team: TeamState, heard: _Heard, overhears: bool):
             if overhears:
                 consistent[i] = frozenset(m.sender for m in beacons if m.digest == own)
     if overhears:
-        for i, deliveries in enumerate(heard.full):
-            same = {
-                d.sender
-                for d in deliveries
-                if np.array_equal(d.payload.snapshot[1][d.sender], winners[i])
-                and np.array_equal(d.payload.snapshot[0][d.sender], bids[i])
-            }
-            if same:
-                consistent[i] = consistent[i] | same
+        for i, senders in _carrying_own_state(team, heard.full).items():
+            consistent[i] = consistent[i] | senders
     return mismatch, matched, consistent
+
+
+#: Cells compared at once by `_carrying_own_state` (bounds its temporaries).
+_COMPARE_CELLS = 1 << 20
+
+
+def _carrying_own_state(team: TeamState, full: list[list[Delivery]]) -> dict[int, set[int]]:
+    """Per receiver, the senders of its full messages whose (y, z) row equals its own.
+
+    Every delivery's sender row (in the snapshot it carries) against the receiver's
+    current row, all the deliveries of one snapshot in one comparison, in chunks.
+    """
+    deliveries = [d for got in full for d in got]
+    if not deliveries:
+        return {}
+    count = len(deliveries)
+    receivers = np.fromiter((d.receiver for d in deliveries), dtype=np.int64, count=count)
+    senders = np.fromiter((d.sender for d in deliveries), dtype=np.int64, count=count)
+    # Snapshots by the identity of their y array (each keeps its arrays alive).
+    snapshots: dict[int, tuple] = {}
+    keys = []
+    for d in deliveries:
+        snapshot = d.payload.snapshot
+        keys.append(id(snapshot[0]))
+        snapshots.setdefault(keys[-1], snapshot)
+    bids, winners = team.winning_bids, team.winners
+    chunk = max(1, _COMPARE_CELLS // max(1, bids.shape[1]))
+    equal = np.zeros(count, dtype=bool)
+    for key, snapshot in snapshots.items():
+        snap_bids, snap_winners = snapshot[0], snapshot[1]
+        index = (np.flatnonzero(np.asarray(keys) == key) if len(snapshots) > 1
+                 else np.arange(count))  # fmt: skip
+        for start in range(0, index.size, chunk):
+            part = index[start : start + chunk]
+            r, k = receivers[part], senders[part]
+            equal[part] = np.all(snap_winners[k] == winners[r], axis=1) & np.all(
+                snap_bids[k] == bids[r], axis=1
+            )
+    carrying: dict[int, set[int]] = {}
+    for n in np.flatnonzero(equal).tolist():
+        carrying.setdefault(int(receivers[n]), set()).add(int(senders[n]))
+    return carrying
 
 
 @dataclass(frozen=True)

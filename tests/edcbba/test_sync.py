@@ -7,6 +7,7 @@ allocation equal to the independent sequential greedy one, ED-CBBA's equal to CB
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from edcbba.core.greedy import sequential_greedy
@@ -140,3 +141,47 @@ def test_lossy_cbba_still_converges_and_failures_are_real():
     for r in rows:
         if not r["converged"]:
             assert r["conflicts"] or r["disagreements"] or r["assigned_tasks"] < r["n_min"]
+
+
+@pytest.mark.parametrize("cells", [None, 80])
+def test_the_senders_carrying_a_receivers_state_are_those_array_equal_finds(monkeypatch, cells):
+    """`_carrying_own_state` (one comparison per snapshot, in chunks) against the
+    per-delivery comparison it replaced, with two snapshots and rows equal and not;
+    ``cells = 80``: two deliveries per chunk."""
+    import edcbba.sync
+    from edcbba.core.state import TeamState
+    from edcbba.messages import StateMessage
+    from edcbba.sync import _carrying_own_state
+    from netsim import Delivery
+
+    if cells is not None:
+        monkeypatch.setattr(edcbba.sync, "_COMPARE_CELLS", cells)
+    rng = np.random.default_rng(7)
+    n_agents, n_tasks = 9, 40
+    team = TeamState.initial(n_agents, n_tasks)
+    team.winners[:] = rng.integers(-1, 3, size=(n_agents, n_tasks))
+    team.winning_bids[:] = rng.choice([0.0, 5.0], size=(n_agents, n_tasks))
+    snapshots = []
+    for _ in range(2):
+        bids, winners = team.winning_bids.copy(), team.winners.copy()
+        # Some senders' rows equal some receivers' current rows.
+        for k in rng.choice(n_agents, 4, replace=False):
+            i = int(rng.integers(n_agents))
+            bids[k], winners[k] = team.winning_bids[i], team.winners[i]
+        bids[0, 0] += 1.0  # a row that differs in one entry only
+        snapshots.append((bids, winners, np.zeros((n_agents, n_agents))))
+    full = [[] for _ in range(n_agents)]
+    for i in range(n_agents):
+        for k in range(n_agents):
+            if k != i and rng.uniform() < 0.7:
+                snapshot = snapshots[int(rng.integers(2))]
+                full[i].append(Delivery(k, i, StateMessage(snapshot, k, 0), 10, 0.0, 0.1))
+    want = {}
+    for i, got in enumerate(full):
+        same = {d.sender for d in got
+                if np.array_equal(d.payload.snapshot[1][d.sender], team.winners[i])
+                and np.array_equal(d.payload.snapshot[0][d.sender], team.winning_bids[i])}
+        if same:
+            want[i] = same
+    assert _carrying_own_state(team, full) == want
+    assert want  # some receivers hear their own state
