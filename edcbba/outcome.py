@@ -115,6 +115,7 @@ class AgentClock:
 
     @classmethod
     def start(cls, n_agents: int) -> AgentClock:
+        """A clock for ``n_agents`` agents, nothing counted yet."""
         return cls(np.zeros(n_agents))
 
     def close_round(self, live: np.ndarray | None = None) -> None:

@@ -86,8 +86,10 @@ class SyncMonitor:
         entry.bytes_sent += bytes_sent
 
     def run_log(self, clock: AgentClock | None = None) -> RunLog:
-        """The record of the run: agreement, length, what was sent per round and, if
-        the agents were timed (``clock``), their compute time per round."""
+        """The record of the run: agreement, length and what was sent per round.
+
+        With ``clock`` (the agents were timed), their compute time per round too.
+        """
         r = self.convergence_round
         total = Sent.of(self.log)
         return RunLog(

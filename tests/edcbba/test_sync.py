@@ -178,9 +178,12 @@ def test_the_senders_carrying_a_receivers_state_are_those_array_equal_finds(monk
                 full[i].append(Delivery(k, i, StateMessage(snapshot, k, 0), 10, 0.0, 0.1))
     want = {}
     for i, got in enumerate(full):
-        same = {d.sender for d in got
-                if np.array_equal(d.payload.snapshot[1][d.sender], team.winners[i])
-                and np.array_equal(d.payload.snapshot[0][d.sender], team.winning_bids[i])}
+        same = {
+            d.sender
+            for d in got
+            if np.array_equal(d.payload.snapshot[1][d.sender], team.winners[i])
+            and np.array_equal(d.payload.snapshot[0][d.sender], team.winning_bids[i])
+        }
         if same:
             want[i] = same
     assert _carrying_own_state(team, full) == want
