@@ -79,26 +79,14 @@ class DirectTransmitter:
             self._before_frame(sender)
         frame_size = size + self.config.header_bytes
         airtime = self.config.frame_airtime_s(frame_size)
-        counters = self._meter.counters
-        counters.transmissions += 1
-        self._meter.frame(now, frame_size, airtime)
         observer = self._observer
         index = observer.frame(sender, True, now, airtime, frame_size, payload)
-        if now + airtime > self._tx_end_s[sender]:
-            self._tx_end_s[sender] = now + airtime
-        topology = self._topology
-        counters.drops_range += topology.out_of_range[sender]
-
-        # Drawn before the early return below: a frame consumes its fixed-length
-        # draws even when the sender has no neighbour, so frame m of this sender
-        # always sees draw m.
-        neighbours = topology.neighbours[sender]
-        receivers = self._loss.surviving(sender, neighbours, now, 8 * frame_size)
-        counters.drops_loss += neighbours.size - receivers.size
+        neighbours, receivers = self._on_air(sender, now, frame_size, airtime)
         observer.settled_direct(index, neighbours, receivers)
         if receivers.size == 0:
             observer.finished(index, None)
             return
+        topology = self._topology
 
         # airtime + delay is summed first so that, for the farthest receiver,
         # arrival_s equals the event time SimPy computes (now + delay) bit for bit.
@@ -118,16 +106,15 @@ class DirectTransmitter:
         frame_end.callbacks.append(self._deliver)
         observer.finished(index, frame_end)
 
-    def _send_whole(self, sender: int, payload: object, size: int) -> None:
-        """`send` for a reader of whole broadcasts on a static topology, untraced.
+    def _on_air(
+        self, sender: int, now: float, frame_size: int, airtime: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Count a frame that starts now; return the neighbours and the receivers kept.
 
-        The same counters, loss draws, arrivals and end time as `send` (the same
-        expressions on the same values), without the observer's calls (no trace) and
-        with each neighbour's airtime plus delay computed once per sender and size.
+        The loss draw comes before any early return: a frame consumes its fixed-length
+        draws even when the sender has no neighbour, so frame m of this sender always
+        sees draw m.
         """
-        now = self.env.now
-        frame_size = size + self.config.header_bytes
-        airtime = self.config.frame_airtime_s(frame_size)
         counters = self._meter.counters
         counters.transmissions += 1
         self._meter.frame(now, frame_size, airtime)
@@ -138,8 +125,22 @@ class DirectTransmitter:
         neighbours = topology.neighbours[sender]
         receivers = self._loss.surviving(sender, neighbours, now, 8 * frame_size)
         counters.drops_loss += neighbours.size - receivers.size
+        return neighbours, receivers
+
+    def _send_whole(self, sender: int, payload: object, size: int) -> None:
+        """`send` for a reader of whole broadcasts on a static topology, untraced.
+
+        The same counters, loss draws, arrivals and end time as `send` (the same
+        expressions on the same values), without the observer's calls (no trace) and
+        with each neighbour's airtime plus delay computed once per sender and size.
+        """
+        now = self.env.now
+        frame_size = size + self.config.header_bytes
+        airtime = self.config.frame_airtime_s(frame_size)
+        neighbours, receivers = self._on_air(sender, now, frame_size, airtime)
         if receivers.size == 0:
             return
+        topology = self._topology
         key = (sender, airtime)
         offsets = self._offsets.get(key)
         if offsets is None:

@@ -188,7 +188,7 @@ def apply_round(
         bids_k, winners_k, stamps_k = stacked
         rows = groups * n_agents + senders
     # Room for the rows the table reads of every receiver (at most one per receiver).
-    room = min(n_agents, np.unique(receivers).size)
+    room = int(np.count_nonzero(np.bincount(receivers, minlength=n_agents)))
     n_tasks = team.winning_bids.shape[1]
     before_bids = np.empty((room, n_tasks), dtype=team.winning_bids.dtype)
     before_winners = np.empty((room, n_tasks), dtype=team.winners.dtype)

@@ -53,25 +53,22 @@ def exponents(agents, path_idx, lengths, times, speeds, available, durations, ag
                 depart = available[agent]
             else:
                 depart = times[a, n - 1] + durations[path_idx[a, n - 1]]
-            at = own_at[a] + n * width
+            inner = n < length  # a later task follows this stop
+            following = path_idx[a, n] if inner else 0
+            if n == 0:
+                old = agent_task_m[agent, following]
+            else:
+                old = task_task_m[path_idx[a, n - 1], following]
+            own_row = own_at[a] + n * width
+            later_row = later_at[a] + n * width
             for c in range(width):
                 t = columns[first + c]
                 leg = agent_task_m[agent, t] if n == 0 else task_task_m[path_idx[a, n - 1], t]
-                own[at + c] = neg * (depart + leg / speed)
-            if n < length:
-                following = path_idx[a, n]
-                old = (
-                    agent_task_m[agent, following]
-                    if n == 0
-                    else task_task_m[path_idx[a, n - 1], following]
-                )
-                at = later_at[a] + n * width
-                for c in range(width):
-                    t = columns[first + c]
-                    leg = agent_task_m[agent, t] if n == 0 else task_task_m[path_idx[a, n - 1], t]
+                own[own_row + c] = neg * (depart + leg / speed)
+                if inner:
                     delta = (leg + task_task_m[following, t] - old) / speed
                     delta += durations[t]
-                    later[at + c] = neg * delta
+                    later[later_row + c] = neg * delta
     return own, later, own_at, later_at
 
 
