@@ -195,7 +195,7 @@ class Dcf(Mac):
             return
         now = self.env.now
         slot = self.config.slot_s
-        for b in np.flatnonzero(freeze).tolist():
+        for b in freeze.nonzero()[0].tolist():
             if now > self._access_start[b]:
                 # Slots that ended idle (a boundary exactly at `now` counts: the
                 # busy signal is sensed after decisions due at this instant).
@@ -209,7 +209,7 @@ class Dcf(Mac):
         resume = now_idle & self._waiting
         if resume.any():
             start = self.env.now + self.config.difs_s
-            for b in np.flatnonzero(resume).tolist():
+            for b in resume.nonzero()[0].tolist():
                 self._count(b, start)
 
 

@@ -213,11 +213,11 @@ class Meter:
 
     def drops(self, reasons: np.ndarray) -> None:
         """Add one message's receiver outcomes (reason codes, sender excluded)."""
-        counts = np.bincount(reasons, minlength=N_REASONS)
+        counts = np.bincount(reasons, minlength=N_REASONS).tolist()
         counters = self.counters
         for code, name in _REASON_FIELDS:
             if counts[code]:
-                setattr(counters, name, getattr(counters, name) + int(counts[code]))
+                setattr(counters, name, getattr(counters, name) + counts[code])
 
     def counts(self, now_s: float) -> dict[str, float | int]:
         """Return the counters and ``busy_fraction`` at `now_s` as plain scalars."""

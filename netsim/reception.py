@@ -426,16 +426,29 @@ class SinrReception(_LockingReception):
         frame.detect = detect
         self._on_air[frame] = None
 
+    def _recompute_interference(self) -> None:
+        """The sum of the powers still on the air, in their start order.
+
+        Recomputed rather than subtracted, so that no drift builds up. Added one frame
+        after the other: the same sums, bit for bit, as ``np.sum(..., axis=0)`` over
+        them (a reduction over the outer axis adds row after row), without the copy
+        into one array.
+        """
+        frames = iter(self._on_air)
+        first = next(frames, None)
+        if first is None:
+            self.interference = np.zeros(self.n)
+            return
+        total = first.power.copy()
+        for other in frames:
+            total += other.power
+        self.interference = total
+
     def end(self, frame: Frame) -> np.ndarray:
         """The frame ends: interference drops; receivers keep it if its SINR held."""
         del self._on_air[frame]
         self._sent(frame)
-        if self._on_air:
-            # Recomputed from the frames still on the air: no drift from adding
-            # and subtracting powers.
-            self.interference = np.sum([f.power for f in self._on_air], axis=0)
-        else:
-            self.interference = np.zeros(self.n)
+        self._recompute_interference()
         ok = self._settle(frame)
         low = ok & (self.lock_min_sinr < self.thresholds.sinr)
         frame.status[low] = SINR

@@ -47,7 +47,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from netsim.error_rate import MODES, certain_above, chunk_success, chunk_success_one
-from netsim.phy import db_to_linear, dbm_to_mw
+from netsim.phy import Fading, db_to_linear, dbm_to_mw
 from netsim.radio import COLLISION, HALF_DUPLEX, OK, RANGE, SENSITIVITY, SINR
 from netsim.reception import RECEPTIONS, Frame, Reception, SinrReception
 
@@ -135,6 +135,10 @@ class ChunkedSinrReception(SinrReception):
         # ns-3's YANS channel drops a Wi-Fi signal below the sensitivity before the PHY:
         # it is not even interference there.
         self.cut_mw = dbm_to_mw(phy.sensitivity_dbm) if self.ofdm else 0.0
+        # Without fading a sender's powers and what follows from them are the same for
+        # every frame it sends (`_sender_row`), until it moves.
+        self._static = type(self._fading) is Fading
+        self._static_rows: dict[int, tuple[np.ndarray, ...]] = {}
 
     # Links: who is in range -------------------------------------------------------
 
@@ -146,6 +150,7 @@ class ChunkedSinrReception(SinrReception):
         return self._reachable(self.power_mw)
 
     def update_row(self, a: int, distances_m: np.ndarray) -> np.ndarray:  # noqa: D102
+        self._static_rows.pop(a, None)
         if self._dist is not None:
             self._dist[a] = distances_m
             self._dist[:, a] = distances_m
@@ -201,7 +206,7 @@ class ChunkedSinrReception(SinrReception):
 
     def _close_chunks(self, now: float, touched: np.ndarray) -> None:
         """The interference is about to change at `touched`: their receptions end a chunk."""
-        active = np.flatnonzero(self.locked & self.lock_ok & touched)
+        active = (self.locked & self.lock_ok & touched).nonzero()[0]
         if active.size == 0:
             return
         sig = self.lock_sig[active]
@@ -278,19 +283,23 @@ class ChunkedSinrReception(SinrReception):
         pending = self._pending
         while pending and pending[0].detect_at <= now:
             frame = pending.pop(0)
-            idx = np.flatnonzero(frame.pending)
+            idx = frame.pending.nonzero()[0]
             frame.pending[:] = False
             if idx.size == 0:
                 continue
             power = frame.power[idx]
-            strongest = np.ones(idx.size, dtype=bool)
-            for other in pending:
-                strongest &= ~other.pending[idx] | (power >= other.power[idx])
             noise = self.thresholds.noise_mw
             snr = power / (noise + np.maximum(self.interference[idx] - power, 0.0))
-            passed = strongest & (snr >= self.pd_snr)
-            frame.status[idx[~strongest]] = COLLISION
-            frame.status[idx[strongest & ~passed]] = SINR
+            passed = snr >= self.pd_snr
+            if pending:  # frames still in their windows: only the strongest is tested
+                strongest = np.ones(idx.size, dtype=bool)
+                for other in pending:
+                    strongest &= ~other.pending[idx] | (power >= other.power[idx])
+                passed &= strongest
+                frame.status[idx[~strongest]] = COLLISION
+                frame.status[idx[strongest & ~passed]] = SINR
+            else:
+                frame.status[idx[~passed]] = SINR
             won = idx[passed]
             if won.size:
                 self._lock(frame, won, frame.detect_at)
@@ -303,11 +312,12 @@ class ChunkedSinrReception(SinrReception):
         """The frame starts: chunks close, then it contends, locks or is only interference."""
         now = frame.start_s
         a = frame.sender
-        power = self._fading.apply(self.power_mw[a], self._fade_rngs[a])
-        if self.cut_mw > 0.0:
-            power = np.where(power >= self.cut_mw, power, 0.0)
+        static = self._static_rows.get(a) if self._static else None
+        if static is None:
+            static = self._sender_row(a)
+        power, touched, template, reach, detect_base = static
         self._resolve(now)
-        self._close_chunks(now, power > 0.0)
+        self._close_chunks(now, touched)
         if self.half_duplex:
             if self.locked[a] and self.lock_ok[a]:
                 self.lock_ok[a] = False
@@ -324,13 +334,8 @@ class ChunkedSinrReception(SinrReception):
                     other.status[a] = HALF_DUPLEX
         self.transmitting[a] = True
         th = self.thresholds
-        strong = power >= self.rx_floor_mw
-        status = np.full(self.n, OK, dtype=np.int8)
-        recv = self.in_range[a]
-        weak = ~strong & self.not_self[a]
-        status[weak & recv] = SENSITIVITY
-        status[weak & ~recv] = RANGE
-        rest = strong & self.not_self[a]
+        status = template.copy()
+        rest = reach.copy()
         if self.half_duplex:
             hd = rest & self._deaf(frame)
             status[hd] = HALF_DUPLEX
@@ -361,12 +366,32 @@ class ChunkedSinrReception(SinrReception):
                 status[low] = SINR
                 cand &= ~low
             self._lock(frame, cand, now)
-        detect = power >= th.cca_mw
-        if self.cca_locked:
-            detect |= frame.lockable
-        detect[a] = True
-        frame.detect = detect
+        frame.detect = detect_base | frame.lockable if self.cca_locked else detect_base
         self._on_air[frame] = None
+
+    def _sender_row(self, a: int) -> tuple[np.ndarray, ...]:
+        """What a frame from `a` brings, whatever the receivers' states.
+
+        Its powers (one draw of the fading), where it is a signal, the reception status
+        it starts with, the receivers strong enough to contend for it, where it is
+        detected. Without fading these are the same for every frame of `a`: kept until `a`
+        moves (`update_row`). The arrays are shared, so they are never written.
+        """
+        power = self._fading.apply(self.power_mw[a], self._fade_rngs[a])
+        if self.cut_mw > 0.0:
+            power = np.where(power >= self.cut_mw, power, 0.0)
+        strong = power >= self.rx_floor_mw
+        template = np.full(self.n, OK, dtype=np.int8)
+        recv = self.in_range[a]
+        weak = ~strong & self.not_self[a]
+        template[weak & recv] = SENSITIVITY
+        template[weak & ~recv] = RANGE
+        detect = power >= self.thresholds.cca_mw
+        detect[a] = True
+        row = (power, power > 0.0, template, strong & self.not_self[a], detect)
+        if self._static:
+            self._static_rows[a] = row
+        return row
 
     def _arrives_first(self, frame: Frame, rest: np.ndarray, now: float) -> None:
         """A frame that started this instant from a nearer sender arrives first.
@@ -418,17 +443,14 @@ class ChunkedSinrReception(SinrReception):
             frame.pending[:] = False
         del self._on_air[frame]
         self._sent(frame)
-        if self._on_air:
-            self.interference = np.sum([f.power for f in self._on_air], axis=0)
-        else:
-            self.interference = np.zeros(self.n)
+        self._recompute_interference()
         mine = frame.lockable
         draws = self._error_rngs[frame.sender].random(self.n)
         status = frame.status
         failed = mine & ~self.lock_ok
         status[failed] = self.lock_reason[failed]
         ok = mine & self.lock_ok
-        kept = np.flatnonzero(ok)
+        kept = ok.nonzero()[0]
         errors = kept[draws[kept] >= np.exp(self.log_success[kept])]
         status[errors] = SINR
         ok[errors] = False

@@ -365,7 +365,7 @@ class ContentionTransmitter:
     def _finish_message(self, a: int, message: _Message, last: int) -> None:
         assert message.ok is not None and message.reason is not None
         self._meter.drops(message.reason[self._not_self[a]])
-        receivers = np.flatnonzero(message.ok)
+        receivers = message.ok.nonzero()[0]
         if receivers.size == 0:
             self._observer.finished(last, None)
             return
