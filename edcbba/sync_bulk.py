@@ -102,19 +102,14 @@ def apply_broadcasts(
                 digests[receiver].append(b.payload)
     if not full:
         return digests, np.zeros(n_agents, dtype=bool)
-    # Per receiver, by sender then send time; ties keep delivery order. The messages in
-    # (sender, send time) order (a stable sort), then their pairs by receiver (stable
-    # too): the same order as sorting the pairs on all three keys, at a fraction of it.
+    # Per receiver, by sender then send time; ties keep delivery order: the messages in
+    # (sender, send time) order (a stable sort), each receiver's pairs in that order.
     full.sort(key=lambda b: (b.sender, b.sent_s))
     sizes = np.fromiter((b.receivers.size for b in full), dtype=np.int64, count=len(full))
     receivers = np.concatenate([b.receivers for b in full]).astype(np.int64, copy=False)
     which = np.repeat(np.arange(len(full)), sizes)
     senders = np.repeat(np.fromiter((b.sender for b in full), np.int64, len(full)), sizes)
     arrivals_s = np.concatenate([b.arrivals_s for b in full])
-    if n_agents <= np.iinfo(np.uint16).max:
-        order = np.argsort(receivers.astype(np.uint16), kind="stable")  # a radix sort
-    else:
-        order = np.argsort(receivers, kind="stable")
 
     snapshots = [b.payload.snapshot for b in full]
     groups: dict[int, int] = {}
@@ -129,6 +124,6 @@ def apply_broadcasts(
         sender_hash[mine] = bulk.of_snapshot(snapshot)[senders[mine]]
 
     moved = apply_round(
-        team, receivers, senders, arrivals_s, order, bulk.digests, sender_hash, distinct, pair_group
+        team, receivers, senders, arrivals_s, bulk.digests, sender_hash, distinct, pair_group
     )
     return digests, moved

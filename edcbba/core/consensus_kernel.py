@@ -6,8 +6,10 @@ classification, the same comparisons) and the same release as
 those of the numpy path (`edcbba.sync.apply_arrived`). Only the entries where a message
 and its receiver's view differ are looked at, and nothing is gathered or copied: for a
 round's many small messages numpy's fixed cost per call would dominate
-(`benchmarks/README.md`). Compiled by numba on first use, cached next to this file.
-Table 1 as written: the tie-break (`tie_updates`) stays with the numpy path.
+(`benchmarks/README.md`). The pairs are taken by block of senders, each receiver's in
+their order, so that the rows a block reads stay in the cache. Compiled by numba on
+first use, cached next to this file. Table 1 as written: the tie-break
+(`tie_updates`) stays with the numpy path.
 """
 
 from __future__ import annotations
@@ -18,7 +20,15 @@ import numpy as np
 from edcbba.core.consensus import _TABLE, NOBODY, OTHER, RECEIVER, RESET, SENDER, UPDATE
 from edcbba.core.state import NO_WINNER
 
-__all__ = ["apply_round"]
+__all__ = ["BLOCK_SENDERS", "apply_round"]
+
+BLOCK_SENDERS = 32
+"""Senders whose messages a round's loop takes together (their rows held in the cache).
+
+At N_a = 1000 (40 KB of rows a sender) a busy round's loop took 0.81 s at 32 against
+1.46 s taking receivers one by one; 16 to 128 were within 15% of it
+(`benchmarks/README.md`).
+"""
 
 
 @numba.njit(cache=True, nogil=True)
@@ -113,17 +123,34 @@ def _release(bids, winners, i, bundle, bundle_len, path, path_len, no_winner):
 
 
 @numba.njit(cache=True, nogil=True)
-def _round_kernel(bids, winners, stamps, receivers, senders, rows, received_s, order, digests,
+def _blocked_order(receivers, senders, n_agents, block):
+    """The pairs by block of ``block`` senders, then by receiver, else as given (stable)."""
+    n_keys = (n_agents // block + 1) * n_agents
+    starts = np.zeros(n_keys + 1, dtype=np.int64)
+    for p in range(receivers.shape[0]):
+        starts[(senders[p] // block) * n_agents + receivers[p] + 1] += 1
+    for key in range(n_keys):
+        starts[key + 1] += starts[key]
+    order = np.empty(receivers.shape[0], dtype=np.int64)
+    for p in range(receivers.shape[0]):
+        key = (senders[p] // block) * n_agents + receivers[p]
+        order[starts[key]] = p
+        starts[key] += 1
+    return order
+
+
+@numba.njit(cache=True, nogil=True)
+def _round_kernel(bids, winners, stamps, receivers, senders, rows, received_s, digests,
                   sender_hash, bids_k, winners_k, stamps_k, bundle, bundle_len, path, path_len,
                   table, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update,
-                  reset, before_bids, before_winners):  # fmt: skip
+                  reset, before_bids, before_winners, block):  # fmt: skip
     n_agents = bids.shape[0]
     changed = np.zeros(n_agents, dtype=np.bool_)
     released = np.zeros(n_agents, dtype=np.bool_)
     # Row ``slot[i]`` of the ``before_`` buffers: receiver i's (y, z) before the round.
     slot = np.full(n_agents, -1, dtype=np.int64)
     used = 0
-    for p in order:
+    for p in _blocked_order(receivers, senders, n_agents, block):
         i = receivers[p]
         same = (
             (not changed[i])
@@ -155,16 +182,21 @@ def _round_kernel(bids, winners, stamps, receivers, senders, rows, received_s, o
 
 
 def apply_round(
-    team, receivers, senders, received_s, order, digests, sender_hash, snapshots, groups
+    team, receivers, senders, received_s, digests, sender_hash, snapshots, groups
 ) -> np.ndarray:
     """A whole round of `edcbba.sync_bulk.apply_broadcasts` in one loop, releases included.
 
-    Message b is sender ``senders[b]``'s row of snapshot ``groups[b]`` (of
-    ``snapshots``, each the whole team's (y, z, s) when it was sent). Messages are taken
-    in ``order``. A receiver the table changes releases what it was outbid on
-    (`release_outbid`, on array copies of the bundles and paths, written back to the
-    agents it changed); a receiver changed earlier in the round is not compared by hash
-    again. Table 1 as written (no tie-break).
+    Pair b is sender ``senders[b]``'s row of snapshot ``groups[b]`` (of ``snapshots``,
+    each the whole team's (y, z, s) when it was sent) to ``receivers[b]``; each receiver
+    takes its pairs in the order given. Receivers do not depend on one another (the
+    messages carry copies), so the loop goes through the pairs by block of
+    `BLOCK_SENDERS` senders and, within a block, by receiver: the block's sender rows
+    stay in the cache for every receiver that reads them, where taking one receiver at
+    a time would read each sender's rows from memory once per receiver (at N_a = 1000,
+    40 KB a pair, 183 000 pairs a round). A receiver the table changes releases what
+    it was outbid on (`release_outbid`, on array copies of the bundles and paths,
+    written back to the agents it changed); a receiver changed earlier in the round is
+    not compared by hash again. Table 1 as written (no tie-break).
 
     Returns:
         Per agent: do its winning bids or winners differ from before the round?
@@ -194,9 +226,9 @@ def apply_round(
     before_winners = np.empty((room, n_tasks), dtype=team.winners.dtype)
     released, moved = _round_kernel(
         team.winning_bids, team.winners, team.timestamps, receivers, senders, rows,
-        received_s, order, digests, sender_hash, bids_k, winners_k, stamps_k, bundle,
-        bundle_len, path, path_len, _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER,
-        UPDATE, RESET, before_bids, before_winners,
+        received_s, digests, sender_hash, bids_k, winners_k, stamps_k, bundle, bundle_len,
+        path, path_len, _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER, UPDATE, RESET,
+        before_bids, before_winners, BLOCK_SENDERS,
     )  # fmt: skip
     for n in np.flatnonzero(released).tolist():
         agents[n].bundle[:] = bundle[n, : bundle_len[n]].tolist()
