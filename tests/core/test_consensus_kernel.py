@@ -39,18 +39,23 @@ def _team_with_bundles(seed, n_agents, n_tasks, k):
     return team
 
 
+@pytest.mark.parametrize("block", [32, 3])
 @pytest.mark.parametrize("n_tasks", [30, 150])
 @pytest.mark.parametrize("two_snapshots", [False, True])
 @pytest.mark.parametrize("seed", range(10))
 def test_a_whole_round_in_one_loop_equals_the_deliveries_applied_step_by_step(
-    seed, two_snapshots, n_tasks
+    seed, two_snapshots, n_tasks, block, monkeypatch
 ):
     """Releases included: bundles and paths as `apply_arrived` leaves them.
 
     With ``two_snapshots`` half of the senders' messages come from an earlier round's
-    snapshot (a late message), the other half from this round's.
+    snapshot (a late message), the other half from this round's. With ``block`` 3 the
+    loop takes the 10 senders in 4 blocks, each receiver's messages spread over them.
     """
+    from edcbba.core import consensus_kernel
     from edcbba.messages import StateMessage, row_digests
+
+    monkeypatch.setattr(consensus_kernel, "BLOCK_SENDERS", block)
     from edcbba.sync import _moved, apply_arrived
     from edcbba.sync_bulk import BulkArrivals, apply_broadcasts
     from netsim import Broadcast, Delivery
