@@ -430,8 +430,12 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
             bulk.refresh(team, dirty)
             bulk.sent(last[0])
         if ctx.on_round is not None:
+            if bulk is not None:
+                bulk.flush(team)
             ctx.on_round(round_index, team)
         if monitor.close_round(int(np.count_nonzero(seen.changed))):
+            if bulk is not None:
+                bulk.flush(team)
             return
         sent = _send_phase(ctx, features, states, seen, last)
         monitor.count_sent(*sent[:3])

@@ -14,10 +14,13 @@ the runs row for row.
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.sparse import coo_array
+from scipy.sparse.csgraph import shortest_path
 
 from edcbba.core.consensus_kernel import apply_round
 from edcbba.core.state import TeamState
@@ -44,12 +47,22 @@ class BulkArrivals:
     take: Callable[[], list[Broadcast]]
     digests: np.ndarray
     snapshots: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    in_flight: Callable[[], int] | None = None
+    quiet: QuietRounds | None = None
 
     @classmethod
     def start(cls, take: Callable[[], list[Broadcast]], team: TeamState) -> BulkArrivals:
         """Hash every row of the team once."""
         rows = np.arange(len(team.agents))
-        return cls(take, row_digests(team.winning_bids, team.winners, rows))
+        # The medium's count of broadcasts not yet handed out, where it tells.
+        in_flight = getattr(getattr(take, "__self__", None), "broadcasts_in_flight", None)
+        return cls(take, row_digests(team.winning_bids, team.winners, rows), in_flight=in_flight)
+
+    def flush(self, team: TeamState) -> None:
+        """Bring the team's timestamps up to date after quiet rounds (`QuietRounds`)."""
+        quiet, self.quiet = self.quiet, None
+        if quiet is not None:
+            quiet.replay(team, self.digests)
 
     def refresh(self, team: TeamState, rows: np.ndarray) -> None:
         """Rows ``rows`` of the team changed: hash them again."""
@@ -123,7 +136,94 @@ def apply_broadcasts(
         mine = pair_group == g if len(distinct) > 1 else slice(None)
         sender_hash[mine] = bulk.of_snapshot(snapshot)[senders[mine]]
 
+    if _quiet_round(team, bulk, receivers, senders, arrivals_s, sender_hash, distinct):
+        return digests, np.zeros(n_agents, dtype=bool)
+    if bulk.quiet is not None:
+        bulk.flush(team)
+        # Sent after the last quiet round, from its out-of-date timestamps (no message
+        # is ever in flight across a quiet round, so these are the only ones).
+        for snapshot in distinct:
+            snapshot[2][:] = team.timestamps
     moved = apply_round(
         team, receivers, senders, arrivals_s, bulk.digests, sender_hash, distinct, pair_group
     )
     return digests, moved
+
+
+def _quiet_round(team, bulk, receivers, senders, arrivals_s, sender_hash, distinct) -> bool:
+    """Is this a quiet round, whose timestamp merges `QuietRounds` may put off?
+
+    Every message carries its receiver's own (y, z), so nothing but timestamps changes
+    and nothing reads them; the messages are this round's only, none is in flight, and
+    the same senders reach the same receivers as in the quiet rounds before, later.
+    """
+    if len(distinct) != 1 or (bulk.in_flight is not None and bulk.in_flight()):
+        return False
+    if bulk.in_flight is None or not np.array_equal(bulk.digests[receivers], sender_hash):
+        return False
+    quiet = bulk.quiet
+    if quiet is None:
+        if not team.timestamps.max() < arrivals_s.min():
+            return False
+        quiet = bulk.quiet = QuietRounds.start(team, receivers, senders)
+    elif not quiet.continues(receivers, senders, arrivals_s):
+        return False
+    quiet.rounds.append(arrivals_s)
+    quiet.latest_s = float(arrivals_s.max())
+    return True
+
+
+@dataclass
+class QuietRounds:
+    """Quiet rounds whose timestamp merges were put off, and how to bring them back.
+
+    In a quiet round every message equals its receiver's view, so Table 1 changes
+    nothing and the round only merges timestamps, which nothing reads until a round is
+    not quiet or the run ends. Replaying the last rounds is then enough: each timestamp
+    s_im ends as the latest reception from m along a shortest path to i, when every
+    round reaches the same receivers from the same senders, later than the round
+    before; that needs the last d(m, i) rounds, and a timestamp that no path brings up
+    to date is the largest held within the receiver's reach, which takes at most as
+    many. So the last D + 1 rounds are replayed, D the longest finite path, from the
+    timestamps before the first quiet round (all earlier than any reception since).
+
+    Attributes:
+        before: the team's timestamps before the first quiet round.
+        receivers, senders: the rounds' (message, receiver) pairs, in message order.
+        rounds: the receptions of the last ``window`` rounds.
+        latest_s: the last round's latest reception.
+    """
+
+    before: np.ndarray
+    receivers: np.ndarray
+    senders: np.ndarray
+    rounds: deque
+    latest_s: float = -np.inf
+
+    @classmethod
+    def start(cls, team: TeamState, receivers: np.ndarray, senders: np.ndarray) -> QuietRounds:
+        """From the first quiet round's pairs: the window D + 1 from its graph."""
+        n = len(team.agents)
+        graph = coo_array((np.ones(receivers.size), (senders, receivers)), shape=(n, n))
+        hops = shortest_path(graph.tocsr(), unweighted=True)
+        longest = int(hops[np.isfinite(hops)].max(initial=0.0))
+        return cls(team.timestamps.copy(), receivers.copy(), senders.copy(),
+                   deque(maxlen=longest + 1))  # fmt: skip
+
+    def continues(self, receivers: np.ndarray, senders: np.ndarray, arrivals_s) -> bool:
+        """The same pairs, every reception later than the round before's."""
+        return (
+            np.array_equal(receivers, self.receivers)
+            and np.array_equal(senders, self.senders)
+            and arrivals_s.min() > self.latest_s
+        )
+
+    def replay(self, team: TeamState, digests: np.ndarray) -> None:
+        """The team's timestamps as the quiet rounds would have left them."""
+        team.timestamps[:] = self.before
+        same = digests[self.receivers]  # every message equal to its receiver's view
+        groups = np.zeros(self.receivers.size, dtype=np.int64)
+        for arrivals_s in self.rounds:
+            snapshot = (team.winning_bids, team.winners, team.timestamps.copy())
+            apply_round(team, self.receivers, self.senders, arrivals_s, digests, same,
+                        [snapshot], groups)  # fmt: skip

@@ -325,6 +325,10 @@ class Medium:
         transmitter.bulk = self._in_flight
         return self._take_broadcasts
 
+    def broadcasts_in_flight(self) -> int:
+        """How many whole broadcasts are on the air, not yet handed out."""
+        return len(getattr(self, "_in_flight", ()))
+
     def _take_broadcasts(self) -> list[Broadcast]:
         """The broadcasts whose frame has ended by now, in the order of their ends.
 

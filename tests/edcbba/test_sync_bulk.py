@@ -83,6 +83,33 @@ def test_whole_broadcasts_under_loss_and_motion(monkeypatch, protocol):
     assert bulk.channel["drops_loss"] > 0
 
 
+@pytest.mark.parametrize(("agents", "placement"), [(60, "chained, link_range_m: 10"),
+                                                    (40, "uniform")])
+def test_quiet_rounds_replayed_from_a_window_give_the_timestamps_of_every_merge(
+    monkeypatch, agents, placement
+):
+    """CBBA's quiet rounds (N_a of them) put their timestamp merges off and replay only
+    the last D + 1 at the end: the final timestamps are those of merging every round."""
+    import edcbba.sync_bulk as sync_bulk
+
+    replays = []
+    real = sync_bulk.QuietRounds.replay
+
+    def replay(self, team, digests):
+        replays.append((len(self.rounds), self.rounds.maxlen))
+        real(self, team, digests)
+
+    monkeypatch.setattr(sync_bulk.QuietRounds, "replay", replay)
+    text = WORLD.format(seed=4, side=2 * agents, agents=agents, tasks=2 * agents,
+                        placement=placement, range_m=10 if agents == 60 else 30, k=4,
+                        protocol="cbba", loss="{model: none}", mobility="")  # fmt: skip
+    bulk, plain = _both(monkeypatch, text)
+    _same(bulk, plain)
+    # One quiet stretch to the end of the run, longer than the window replayed.
+    skipped = bulk.log.rounds - bulk.log.convergence_round if bulk.log.convergence_round else 0
+    assert len(replays) == 1 and replays[0][0] == replays[0][1] < skipped
+
+
 def test_the_medium_offers_whole_broadcasts_only_where_it_makes_no_delivery_objects():
     import simpy
 
