@@ -19,10 +19,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse import coo_array
-from scipy.sparse.csgraph import shortest_path
 
-from edcbba.core.consensus_kernel import apply_round
+from edcbba.core.consensus_kernel import apply_round, longest_hops
 from edcbba.core.state import TeamState
 from edcbba.messages import DigestMessage, StateMessage, row_digests
 from netsim import Broadcast
@@ -203,10 +201,7 @@ class QuietRounds:
     @classmethod
     def start(cls, team: TeamState, receivers: np.ndarray, senders: np.ndarray) -> QuietRounds:
         """From the first quiet round's pairs: the window D + 1 from its graph."""
-        n = len(team.agents)
-        graph = coo_array((np.ones(receivers.size), (senders, receivers)), shape=(n, n))
-        hops = shortest_path(graph.tocsr(), unweighted=True)
-        longest = int(hops[np.isfinite(hops)].max(initial=0.0))
+        longest = int(longest_hops(len(team.agents), senders, receivers))
         return cls(team.timestamps.copy(), receivers.copy(), senders.copy(),
                    deque(maxlen=longest + 1))  # fmt: skip
 

@@ -20,7 +20,7 @@ import numpy as np
 from edcbba.core.consensus import _TABLE, NOBODY, OTHER, RECEIVER, RESET, SENDER, UPDATE
 from edcbba.core.state import NO_WINNER
 
-__all__ = ["BLOCK_SENDERS", "apply_round"]
+__all__ = ["BLOCK_SENDERS", "apply_round", "longest_hops"]
 
 BLOCK_SENDERS = 32
 """Senders whose messages a round's loop takes together (their rows held in the cache).
@@ -179,6 +179,43 @@ def _round_kernel(bids, winners, stamps, receivers, senders, rows, received_s, d
                     moved[i] = True
                     break
     return released, moved
+
+
+@numba.njit(cache=True, nogil=True)
+def longest_hops(n_nodes, senders, receivers):
+    """The longest finite shortest path, in hops, of the graph of edges sender -> receiver.
+
+    A breadth-first search from every node, over the edges in compressed rows.
+    """
+    starts = np.zeros(n_nodes + 1, dtype=np.int64)
+    for e in range(senders.shape[0]):
+        starts[senders[e] + 1] += 1
+    for v in range(n_nodes):
+        starts[v + 1] += starts[v]
+    heads = np.empty(senders.shape[0], dtype=np.int64)
+    fill = starts[:-1].copy()
+    for e in range(senders.shape[0]):
+        heads[fill[senders[e]]] = receivers[e]
+        fill[senders[e]] += 1
+    depth = np.full(n_nodes, -1, dtype=np.int64)
+    queue = np.empty(n_nodes, dtype=np.int64)
+    longest = 0
+    for source in range(n_nodes):
+        depth[:] = -1
+        depth[source] = 0
+        queue[0] = source
+        head, tail = 0, 1
+        while head < tail:
+            v = queue[head]
+            head += 1
+            for e in range(starts[v], starts[v + 1]):
+                w = heads[e]
+                if depth[w] < 0:
+                    depth[w] = depth[v] + 1
+                    longest = max(longest, depth[w])
+                    queue[tail] = w
+                    tail += 1
+    return longest
 
 
 def apply_round(

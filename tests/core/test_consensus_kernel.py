@@ -104,3 +104,22 @@ def test_a_whole_round_in_one_loop_equals_the_deliveries_applied_step_by_step(
     assert any(len(a.bundle) < len(b.bundle)
                for a, b in zip(bulk_team.agents, _team_with_bundles(seed, n_agents, n_tasks, k).agents,
                                strict=True))  # fmt: skip
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_longest_hops_is_the_longest_finite_shortest_path(seed):
+    """Against scipy's breadth-first shortest paths, on directed graphs with parts apart."""
+    from scipy.sparse import coo_array
+    from scipy.sparse.csgraph import shortest_path
+
+    from edcbba.core.consensus_kernel import longest_hops
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 60))
+    edges = int(rng.integers(0, 3 * n))
+    senders, receivers = rng.integers(0, n, edges), rng.integers(0, n, edges)
+    keep = senders != receivers
+    senders, receivers = senders[keep], receivers[keep]
+    graph = coo_array((np.ones(senders.size), (senders, receivers)), shape=(n, n))
+    hops = shortest_path(graph.tocsr(), unweighted=True)
+    assert longest_hops(n, senders, receivers) == int(hops[np.isfinite(hops)].max(initial=0))
