@@ -30,6 +30,9 @@ __all__ = ["BulkArrivals", "apply_broadcasts"]
 #: Snapshots whose row hashes are kept (a message is applied within a round or two).
 KEPT_SNAPSHOTS = 4
 
+#: Quiet rounds kept whole before only the last D + 1 are (`QuietRounds.log`).
+KEPT_BEFORE_WINDOW = 8
+
 
 @dataclass
 class BulkArrivals:
@@ -166,8 +169,7 @@ def _quiet_round(team, bulk, receivers, senders, arrivals_s, sender_hash, distin
         quiet = bulk.quiet = QuietRounds.start(team, receivers, senders)
     elif not quiet.continues(receivers, senders, arrivals_s):
         return False
-    quiet.rounds.append(arrivals_s)
-    quiet.latest_s = float(arrivals_s.max())
+    quiet.log(arrivals_s, len(team.agents))
     return True
 
 
@@ -188,8 +190,10 @@ class QuietRounds:
     Attributes:
         before: the team's timestamps before the first quiet round.
         receivers, senders: the rounds' (message, receiver) pairs, in message order.
-        rounds: the receptions of the last ``window`` rounds.
+        rounds: the receptions of the rounds, the last D + 1 once there are more than
+            `KEPT_BEFORE_WINDOW`.
         latest_s: the last round's latest reception.
+        windowed: whether `rounds` keeps only the last D + 1.
     """
 
     before: np.ndarray
@@ -198,12 +202,25 @@ class QuietRounds:
     rounds: deque
     latest_s: float = -np.inf
 
+    windowed: bool = False
+
     @classmethod
     def start(cls, team: TeamState, receivers: np.ndarray, senders: np.ndarray) -> QuietRounds:
-        """From the first quiet round's pairs: the window D + 1 from its graph."""
-        longest = int(longest_hops(len(team.agents), senders, receivers))
-        return cls(team.timestamps.copy(), receivers.copy(), senders.copy(),
-                   deque(maxlen=longest + 1))  # fmt: skip
+        """From the first quiet round's pairs."""
+        return cls(team.timestamps.copy(), receivers.copy(), senders.copy(), deque())
+
+    def log(self, arrivals_s: np.ndarray, n_agents: int) -> None:
+        """One more quiet round; past `KEPT_BEFORE_WINDOW`, only the last D + 1 are kept.
+
+        A short stretch (under loss or motion the pairs change from round to round)
+        is replayed whole, without searching the graph.
+        """
+        self.rounds.append(arrivals_s)
+        self.latest_s = float(arrivals_s.max())
+        if not self.windowed and len(self.rounds) > KEPT_BEFORE_WINDOW:
+            longest = int(longest_hops(n_agents, self.senders, self.receivers))
+            self.rounds = deque(self.rounds, maxlen=longest + 1)
+            self.windowed = True
 
     def continues(self, receivers: np.ndarray, senders: np.ndarray, arrivals_s) -> bool:
         """The same pairs, every reception later than the round before's."""
