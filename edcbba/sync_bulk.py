@@ -158,9 +158,9 @@ def _quiet_round(team, bulk, receivers, senders, arrivals_s, sender_hash, distin
     and nothing reads them; the messages are this round's only, none is in flight, and
     the same senders reach the same receivers as in the quiet rounds before, later.
     """
-    if len(distinct) != 1 or (bulk.in_flight is not None and bulk.in_flight()):
+    if bulk.in_flight is None or bulk.in_flight() or len(distinct) != 1:
         return False
-    if bulk.in_flight is None or not np.array_equal(bulk.digests[receivers], sender_hash):
+    if not np.array_equal(bulk.digests[receivers], sender_hash):
         return False
     quiet = bulk.quiet
     if quiet is None:

@@ -380,15 +380,23 @@ class SinrReception(_LockingReception):
     def _row_in_range(self, a: int) -> np.ndarray:
         return self.thresholds.in_range(self.power_mw[a])
 
+    def _weak_status(self, a: int, strong: np.ndarray) -> np.ndarray:
+        """A frame of `a`'s status at its start, from where it is `strong` enough.
+
+        OK where it is (and at `a`), else SENSITIVITY within range and RANGE beyond.
+        """
+        status = np.full(self.n, OK, dtype=np.int8)
+        weak = ~strong & self.not_self[a]
+        recv = self.in_range[a]
+        status[weak & recv] = SENSITIVITY
+        status[weak & ~recv] = RANGE
+        return status
+
     def _start(self, a: int, frame: Frame) -> None:
         th = self.thresholds
         power = self._fading.apply(self.power_mw[a], self._fade_rngs[a])
         strong = power >= self.rx_floor_mw
-        status = np.full(self.n, OK, dtype=np.int8)
-        recv = self.in_range[a]
-        weak = ~strong & self.not_self[a]
-        status[weak & recv] = SENSITIVITY
-        status[weak & ~recv] = RANGE
+        status = self._weak_status(a, strong)
         rest = strong
         if self.half_duplex:
             hd = strong & self._deaf(frame)

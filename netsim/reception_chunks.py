@@ -48,7 +48,7 @@ import numpy as np
 
 from netsim.error_rate import MODES, certain_above, chunk_success, chunk_success_one
 from netsim.phy import Fading, db_to_linear, dbm_to_mw
-from netsim.radio import COLLISION, HALF_DUPLEX, OK, RANGE, SENSITIVITY, SINR
+from netsim.radio import COLLISION, HALF_DUPLEX, SINR
 from netsim.reception import RECEPTIONS, Frame, Reception, SinrReception
 
 if TYPE_CHECKING:
@@ -381,11 +381,7 @@ class ChunkedSinrReception(SinrReception):
         if self.cut_mw > 0.0:
             power = np.where(power >= self.cut_mw, power, 0.0)
         strong = power >= self.rx_floor_mw
-        template = np.full(self.n, OK, dtype=np.int8)
-        recv = self.in_range[a]
-        weak = ~strong & self.not_self[a]
-        template[weak & recv] = SENSITIVITY
-        template[weak & ~recv] = RANGE
+        template = self._weak_status(a, strong)
         detect = power >= self.thresholds.cca_mw
         detect[a] = True
         row = (power, power > 0.0, template, strong & self.not_self[a], detect)
