@@ -14,13 +14,16 @@ first use, cached next to this file. Table 1 as written: the tie-break
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numba
 import numpy as np
 
 from edcbba.core.consensus import _TABLE, NOBODY, OTHER, RECEIVER, RESET, SENDER, UPDATE
 from edcbba.core.state import NO_WINNER
 
-__all__ = ["BLOCK_SENDERS", "apply_round", "longest_hops"]
+__all__ = ["BLOCK_SENDERS", "THREADED_CELLS", "apply_round", "longest_hops"]
 
 BLOCK_SENDERS = 32
 """Senders whose messages a round's loop takes together (their rows held in the cache).
@@ -29,6 +32,21 @@ At N_a = 1000 (40 KB of rows a sender) a busy round's loop took 0.81 s at 32 aga
 1.46 s taking receivers one by one; 16 to 128 were within 15% of it
 (`benchmarks/README.md`).
 """
+
+THREADED_CELLS = 1 << 21
+"""A round whose pairs times tasks reach this is split over the machine's cores.
+
+Receivers do not read each other's rows, so each thread takes the pairs of its own
+receivers, each receiver's in the same order: the same result on any number of
+threads. Below this (the paper's layout: 50 agents, 250 tasks) one thread does it all,
+leaving the cores to the workers of a batch.
+"""
+
+#: Threads a split round uses at most.
+MAX_THREADS = 4
+
+#: This process's pool: (process id, threads, pool).
+_pool: tuple[int, int, ThreadPoolExecutor] | None = None
 
 
 @numba.njit(cache=True, nogil=True)
@@ -233,7 +251,8 @@ def apply_round(
     40 KB a pair, 183 000 pairs a round). A receiver the table changes releases what
     it was outbid on (`release_outbid`, on array copies of the bundles and paths,
     written back to the agents it changed); a receiver changed earlier in the round is
-    not compared by hash again. Table 1 as written (no tie-break).
+    not compared by hash again. Table 1 as written (no tie-break). A round of at least
+    `THREADED_CELLS` is split by receiver over the cores, to the same result.
 
     Returns:
         Per agent: do its winning bids or winners differ from before the round?
@@ -256,18 +275,58 @@ def apply_round(
         stacked = (np.concatenate(arrays) for arrays in zip(*snapshots, strict=True))
         bids_k, winners_k, stamps_k = stacked
         rows = groups * n_agents + senders
-    # Room for the rows the table reads of every receiver (at most one per receiver).
-    room = int(np.count_nonzero(np.bincount(receivers, minlength=n_agents)))
     n_tasks = team.winning_bids.shape[1]
-    before_bids = np.empty((room, n_tasks), dtype=team.winning_bids.dtype)
-    before_winners = np.empty((room, n_tasks), dtype=team.winners.dtype)
-    released, moved = _round_kernel(
-        team.winning_bids, team.winners, team.timestamps, receivers, senders, rows,
-        received_s, digests, sender_hash, bids_k, winners_k, stamps_k, bundle, bundle_len,
-        path, path_len, _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER, UPDATE, RESET,
-        before_bids, before_winners, BLOCK_SENDERS,
-    )  # fmt: skip
+
+    def run(pairs):
+        """The kernel on these pairs (all of the pairs of their receivers)."""
+        r = receivers if pairs is None else receivers[pairs]
+        # Room for the rows the table reads of every receiver (at most one per receiver).
+        room = int(np.count_nonzero(np.bincount(r, minlength=n_agents)))
+        before_bids = np.empty((room, n_tasks), dtype=team.winning_bids.dtype)
+        before_winners = np.empty((room, n_tasks), dtype=team.winners.dtype)
+        s, w, t, h = (a if pairs is None else a[pairs]
+                      for a in (senders, rows, received_s, sender_hash))  # fmt: skip
+        return _round_kernel(
+            team.winning_bids, team.winners, team.timestamps, r, s, w, t, digests, h,
+            bids_k, winners_k, stamps_k, bundle, bundle_len, path, path_len, _TABLE,
+            NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER, UPDATE, RESET, before_bids,
+            before_winners, BLOCK_SENDERS,
+        )  # fmt: skip
+
+    threads = _threads() if receivers.size * n_tasks >= THREADED_CELLS else 1
+    if threads == 1:
+        released, moved = run(None)
+    else:
+        results = list(_executor(threads).map(run, _receiver_parts(receivers, n_agents, threads)))
+        released = np.logical_or.reduce([part[0] for part in results])
+        moved = np.logical_or.reduce([part[1] for part in results])
     for n in np.flatnonzero(released).tolist():
         agents[n].bundle[:] = bundle[n, : bundle_len[n]].tolist()
         agents[n].path[:] = path[n, : path_len[n]].tolist()
     return moved
+
+
+def _threads() -> int:
+    """The cores this process may use, at most `MAX_THREADS`."""
+    usable = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
+    return max(1, min(MAX_THREADS, len(usable) if usable else (os.cpu_count() or 1)))
+
+
+def _executor(threads: int) -> ThreadPoolExecutor:
+    """This process's pool of threads (a forked worker makes its own)."""
+    global _pool  # noqa: PLW0603
+    if _pool is None or _pool[0] != os.getpid() or _pool[1] < threads:
+        pool = ThreadPoolExecutor(threads, thread_name_prefix="consensus")
+        _pool = (os.getpid(), threads, pool)
+    return _pool[2]
+
+
+def _receiver_parts(receivers: np.ndarray, n_agents: int, parts: int) -> list[np.ndarray]:
+    """The pairs split by receiver into ``parts`` ranges of about as many pairs each.
+
+    Each part lists its pairs in their order, so a receiver's pairs keep theirs.
+    """
+    load = np.cumsum(np.bincount(receivers, minlength=n_agents))
+    cuts = np.searchsorted(load, load[-1] * np.arange(1, parts) / parts, side="right")
+    part_of = np.searchsorted(cuts, receivers, side="right")
+    return [np.flatnonzero(part_of == n) for n in range(parts)]

@@ -39,23 +39,26 @@ def _team_with_bundles(seed, n_agents, n_tasks, k):
     return team
 
 
-@pytest.mark.parametrize("block", [32, 3])
+@pytest.mark.parametrize(("block", "threads"), [(32, 1), (3, 1), (3, 3)])
 @pytest.mark.parametrize("n_tasks", [30, 150])
 @pytest.mark.parametrize("two_snapshots", [False, True])
 @pytest.mark.parametrize("seed", range(10))
 def test_a_whole_round_in_one_loop_equals_the_deliveries_applied_step_by_step(
-    seed, two_snapshots, n_tasks, block, monkeypatch
+    seed, two_snapshots, n_tasks, block, threads, monkeypatch
 ):
     """Releases included: bundles and paths as `apply_arrived` leaves them.
 
     With ``two_snapshots`` half of the senders' messages come from an earlier round's
     snapshot (a late message), the other half from this round's. With ``block`` 3 the
-    loop takes the 10 senders in 4 blocks, each receiver's messages spread over them.
+    loop takes the 10 senders in 4 blocks, each receiver's messages spread over them;
+    with ``threads`` 3 the round is split by receiver over 3 threads.
     """
     from edcbba.core import consensus_kernel
     from edcbba.messages import StateMessage, row_digests
 
     monkeypatch.setattr(consensus_kernel, "BLOCK_SENDERS", block)
+    monkeypatch.setattr(consensus_kernel, "THREADED_CELLS", 1 if threads > 1 else 1 << 60)
+    monkeypatch.setattr(consensus_kernel, "_threads", lambda: threads)
     from edcbba.sync import _moved, apply_arrived
     from edcbba.sync_bulk import BulkArrivals, apply_broadcasts
     from netsim import Broadcast, Delivery
@@ -104,6 +107,27 @@ def test_a_whole_round_in_one_loop_equals_the_deliveries_applied_step_by_step(
     assert any(len(a.bundle) < len(b.bundle)
                for a, b in zip(bulk_team.agents, _team_with_bundles(seed, n_agents, n_tasks, k).agents,
                                strict=True))  # fmt: skip
+
+
+@pytest.mark.parametrize("parts", [1, 2, 3, 7])
+@pytest.mark.parametrize("seed", range(5))
+def test_a_split_round_gives_each_receiver_all_its_pairs_in_order(seed, parts):
+    """Every pair in exactly one part, a receiver's all in the same one, in order."""
+    from edcbba.core.consensus_kernel import _receiver_parts
+
+    rng = np.random.default_rng(seed)
+    receivers = rng.integers(0, 40, size=500)
+    split = _receiver_parts(receivers, 40, parts)
+    assert len(split) == parts
+    np.testing.assert_array_equal(np.sort(np.concatenate(split)), np.arange(500))
+    owner = {}
+    for n, pairs in enumerate(split):
+        assert np.all(np.diff(pairs) > 0)
+        for r in np.unique(receivers[pairs]).tolist():
+            assert owner.setdefault(r, n) == n
+    # About as many pairs each: within the largest receiver's count of an equal share.
+    most = np.bincount(receivers).max()
+    assert all(abs(len(pairs) - 500 / parts) <= most for pairs in split)
 
 
 @pytest.mark.parametrize("seed", range(6))
