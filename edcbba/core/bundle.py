@@ -51,9 +51,10 @@ def build_bundles(
 
     Each agent adds tasks by the same rule and in the same order as `build_bundle`; the
     agents only read and write their own rows, so building them side by side is
-    building them one by one. The score's gains come from `marginal_gains_many` (bit
-    for bit `marginal_gains`) where the score is the default one; any other score
-    (planned starts, missions) is built agent by agent.
+    building them one by one. Where the score is the default one, each iteration's
+    gains and choice come from `TimeDiscountedReward.best_additions` (its gains bit for
+    bit `marginal_gains`'); any other score (planned starts, missions) is built agent
+    by agent.
     """
     if type(score) is not TimeDiscountedReward:
         for i in agents:
@@ -62,25 +63,15 @@ def build_bundles(
     bids, winners = team.winning_bids, team.winners
     active = [team.agents[i] for i in agents if len(team.agents[i].bundle) < bundle_size]
     while active:
-        index = np.array([state.index for state in active], dtype=np.int64)
-        y, z = bids[index], winners[index]
-        # Only gains that can beat the current bids are computed.
-        gains, positions = score.marginal_gains_many(
-            index.tolist(), [s.path for s in active], at_least=y
+        tasks, gains, positions = score.best_additions(
+            [state.index for state in active], [state.path for state in active], bids, winners
         )
-        beats = (gains > y) | ((gains == y) & (z != NO_WINNER) & (index[:, None] < z))
-        for a, state in enumerate(active):
-            if state.bundle:
-                beats[a, state.bundle] = False
-        best = np.argmax(np.where(beats, gains, -np.inf), axis=1)
-        rows = np.arange(len(active))
-        took = beats[rows, best] & (gains[rows, best] > 0.0)
         still = []
-        for a in np.flatnonzero(took).tolist():
-            state, j = active[a], int(best[a])
+        for a in np.flatnonzero(tasks >= 0).tolist():
+            state, j = active[a], int(tasks[a])
             state.bundle.append(j)
-            state.path.insert(int(positions[a, j]), j)
-            state.winning_bids[j] = gains[a, j]
+            state.path.insert(int(positions[a]), j)
+            state.winning_bids[j] = gains[a]
             state.winners[j] = state.index
             if len(state.bundle) < bundle_size:
                 still.append(state)

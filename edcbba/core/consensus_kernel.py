@@ -14,16 +14,14 @@ first use, cached next to this file. Table 1 as written: the tie-break
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
-
 import numba
 import numpy as np
 
+from edcbba.core import threads
 from edcbba.core.consensus import _TABLE, NOBODY, OTHER, RECEIVER, RESET, SENDER, UPDATE
 from edcbba.core.state import NO_WINNER
 
-__all__ = ["BLOCK_SENDERS", "THREADED_CELLS", "apply_round", "longest_hops"]
+__all__ = ["BLOCK_SENDERS", "apply_round", "longest_hops"]
 
 BLOCK_SENDERS = 32
 """Senders whose messages a round's loop takes together (their rows held in the cache).
@@ -32,21 +30,6 @@ At N_a = 1000 (40 KB of rows a sender) a busy round's loop took 0.81 s at 32 aga
 1.46 s taking receivers one by one; 16 to 128 were within 15% of it
 (`benchmarks/README.md`).
 """
-
-THREADED_CELLS = 1 << 21
-"""A round whose pairs times tasks reach this is split over the machine's cores.
-
-Receivers do not read each other's rows, so each thread takes the pairs of its own
-receivers, each receiver's in the same order: the same result on any number of
-threads. Below this (the paper's layout: 50 agents, 250 tasks) one thread does it all,
-leaving the cores to the workers of a batch.
-"""
-
-#: Threads a split round uses at most.
-MAX_THREADS = 4
-
-#: This process's pool: (process id, threads, pool).
-_pool: tuple[int, int, ThreadPoolExecutor] | None = None
 
 
 @numba.njit(cache=True, nogil=True)
@@ -252,7 +235,7 @@ def apply_round(
     it was outbid on (`release_outbid`, on array copies of the bundles and paths,
     written back to the agents it changed); a receiver changed earlier in the round is
     not compared by hash again. Table 1 as written (no tie-break). A round of at least
-    `THREADED_CELLS` is split by receiver over the cores, to the same result.
+    `edcbba.core.threads.THREADED_CELLS` is split by receiver over the cores, to the same result.
 
     Returns:
         Per agent: do its winning bids or winners differ from before the round?
@@ -293,32 +276,17 @@ def apply_round(
             before_winners, BLOCK_SENDERS,
         )  # fmt: skip
 
-    threads = _threads() if receivers.size * n_tasks >= THREADED_CELLS else 1
-    if threads == 1:
+    count = threads.threads_for(receivers.size * n_tasks)
+    if count == 1:
         released, moved = run(None)
     else:
-        results = list(_executor(threads).map(run, _receiver_parts(receivers, n_agents, threads)))
+        results = threads.map_parts(run, _receiver_parts(receivers, n_agents, count), count)
         released = np.logical_or.reduce([part[0] for part in results])
         moved = np.logical_or.reduce([part[1] for part in results])
     for n in np.flatnonzero(released).tolist():
         agents[n].bundle[:] = bundle[n, : bundle_len[n]].tolist()
         agents[n].path[:] = path[n, : path_len[n]].tolist()
     return moved
-
-
-def _threads() -> int:
-    """The cores this process may use, at most `MAX_THREADS`."""
-    usable = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
-    return max(1, min(MAX_THREADS, len(usable) if usable else (os.cpu_count() or 1)))
-
-
-def _executor(threads: int) -> ThreadPoolExecutor:
-    """This process's pool of threads (a forked worker makes its own)."""
-    global _pool  # noqa: PLW0603
-    if _pool is None or _pool[0] != os.getpid() or _pool[1] < threads:
-        pool = ThreadPoolExecutor(threads, thread_name_prefix="consensus")
-        _pool = (os.getpid(), threads, pool)
-    return _pool[2]
 
 
 def _receiver_parts(receivers: np.ndarray, n_agents: int, parts: int) -> list[np.ndarray]:

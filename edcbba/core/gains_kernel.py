@@ -1,13 +1,15 @@
-"""The batched gains of `TimeDiscountedReward.marginal_gains_many` as compiled loops.
+"""The batched gains and choice of `TimeDiscountedReward.best_additions` as compiled loops.
 
 The same expressions as `TimeDiscountedReward._gains`, element for element and in the
 same order of operations, with numpy's own ``exp`` and ``expm1`` in between (a compiled
-``exp`` differs from numpy's in the last bits): `exponents` writes the two exponent
-grids, numpy exponentiates them, and `best_insertions` combines them and takes each
-task's best insertion. So every value is bit for bit the one numpy's expression gives
+``exp`` differs from numpy's in the last bits): `arrival_times` and `candidates` set out
+each agent's path and the tasks worth computing, `exponents` writes the two exponent
+grids, numpy exponentiates them, and `best_additions` combines them, takes each task's
+best insertion and chooses the task by `edcbba.core.bundle.build_bundle`'s rule. So
+every gain is bit for bit the one numpy's expression gives
 (`tests/core/test_bundles_batched.py`), without numpy's dozen passes and temporaries
-over the (agents, stops, tasks) grid. Compiled by numba on first use, cached next to
-this file.
+over the (agents, stops, tasks) grid, and no (agents, tasks) array is made. Compiled by
+numba on first use, cached next to this file.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["best_insertions", "exponents"]
+__all__ = ["arrival_times", "best_additions", "best_of_rows", "candidates", "exponents"]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -73,21 +75,83 @@ def exponents(agents, path_idx, lengths, times, speeds, available, durations, ag
 
 
 @numba.njit(cache=True, nogil=True)
-def best_insertions(own_exp, later_expm1, own_at, later_at, after, values, path_idx, lengths,
-                    columns, column_start, n_tasks):  # fmt: skip
-    """Each computed task's gain at its best insertion, and where: the first best stop.
+def arrival_times(agents, path_idx, lengths, speeds, available, durations, agent_task_m,
+                  task_task_m):  # fmt: skip
+    """`TimeDiscountedReward.arrival_times_s` of each row's path, zeros past its length."""
+    times = np.zeros(path_idx.shape)
+    for a in range(path_idx.shape[0]):
+        agent = agents[a]
+        clock = available[agent]
+        for k in range(lengths[a]):
+            task = path_idx[a, k]
+            leg = agent_task_m[agent, task] if k == 0 else task_task_m[path_idx[a, k - 1], task]
+            clock += leg / speeds[a]
+            times[a, k] = clock
+            clock += durations[task]
+    return times
 
-    ``gain[a, n, t] = c_t exp(own) + expm1(later) * after[a, n]`` (the second term only
-    below the path's length); tasks already on the path get 0, tasks not computed
-    ``-inf``.
+
+@numba.njit(cache=True, nogil=True)
+def candidates(agents, path_idx, lengths, bids, bounds, compatible, check_compatible):
+    """Per row, the tasks the agent may add: off its path, compatible, bound >= its bid.
+
+    A task whose bound (`TimeDiscountedReward.reach_bounds`) is below the agent's bid on
+    it cannot beat that bid. Returns the tasks of every row in ascending order, one row
+    after the other, and each row's offset.
     """
     n_rows = path_idx.shape[0]
-    best = np.full((n_rows, n_tasks), -np.inf)
-    positions = np.zeros((n_rows, n_tasks), dtype=np.int64)
+    n_tasks = bids.shape[1]
+    columns = np.empty(n_rows * n_tasks, dtype=np.int64)
+    column_start = np.zeros(n_rows + 1, dtype=np.int64)
+    on_path = np.zeros(n_tasks, dtype=np.bool_)
+    count = 0
     for a in range(n_rows):
+        agent = agents[a]
+        for k in range(lengths[a]):
+            on_path[path_idx[a, k]] = True
+        for t in range(n_tasks):
+            if on_path[t] or bounds[agent, t] < bids[agent, t]:
+                continue
+            if check_compatible and not compatible[agent, t]:
+                continue
+            columns[count] = t
+            count += 1
+        for k in range(lengths[a]):
+            on_path[path_idx[a, k]] = False
+        column_start[a + 1] = count
+    return columns[:count], column_start
+
+
+@numba.njit(cache=True, nogil=True)
+def _beats(gain, agent, bid, winner, no_winner):
+    """`edcbba.core.bundle.build_bundle`'s rule: above the bid, or equal and a lower index."""
+    return gain > bid or (gain == bid and winner != no_winner and agent < winner)
+
+
+@numba.njit(cache=True, nogil=True)
+def best_additions(own_exp, later_expm1, own_at, later_at, after, values, path_idx, lengths,
+                   columns, column_start, agents, bids, winners, no_winner):  # fmt: skip
+    """Per row, the task `build_bundle` adds next: its gain and insertion, task -1 if none.
+
+    ``gain[a, n, t] = c_t exp(own) + expm1(later) * after[a, n]`` (the second term only
+    below the path's length), at each candidate's first best stop; of those
+    that beat the agent's view (`_beats`), the greatest, the lowest task on ties; none
+    if its gain is not positive. ``columns`` are `candidates`' (every other task's gain
+    is 0, on the path or not compatible, or below the bid), so this is `build_bundle`'s
+    argmax over every task.
+    """
+    n_rows = path_idx.shape[0]
+    task = np.full(n_rows, -1, dtype=np.int64)
+    gain_of = np.zeros(n_rows)
+    position = np.zeros(n_rows, dtype=np.int64)
+    for a in range(n_rows):
+        agent = agents[a]
         length = lengths[a]
         first = column_start[a]
         width = column_start[a + 1] - first
+        chosen = -1
+        chosen_gain = 0.0
+        chosen_at = 0
         for c in range(width):
             t = columns[first + c]
             top = -np.inf
@@ -99,8 +163,34 @@ def best_insertions(own_exp, later_expm1, own_at, later_at, after, values, path_
                 if gain > top:
                     top = gain
                     where = n
-            best[a, t] = top
-            positions[a, t] = where
-        for n in range(length):
-            best[a, path_idx[a, n]] = 0.0
-    return best, positions
+            if _beats(top, agent, bids[agent, t], winners[agent, t], no_winner) and (
+                chosen < 0 or top > chosen_gain
+            ):
+                chosen, chosen_gain, chosen_at = t, top, where
+        if chosen >= 0 and chosen_gain > 0.0:
+            task[a], gain_of[a], position[a] = chosen, chosen_gain, chosen_at
+    return task, gain_of, position
+
+
+@numba.njit(cache=True, nogil=True)
+def best_of_rows(gains, agents, bids, winners, no_winner):
+    """`best_additions` from whole rows of gains: agent ``agents[a]``'s are ``gains[agents[a]]``.
+
+    For agents with an empty path, whose gains do not depend on the path.
+    """
+    n_rows = agents.shape[0]
+    task = np.full(n_rows, -1, dtype=np.int64)
+    gain_of = np.zeros(n_rows)
+    for a in range(n_rows):
+        agent = agents[a]
+        chosen = -1
+        chosen_gain = 0.0
+        for t in range(gains.shape[1]):
+            g = gains[agent, t]
+            if _beats(g, agent, bids[agent, t], winners[agent, t], no_winner) and (
+                chosen < 0 or g > chosen_gain
+            ):
+                chosen, chosen_gain = t, g
+        if chosen >= 0 and chosen_gain > 0.0:
+            task[a], gain_of[a] = chosen, chosen_gain
+    return task, gain_of

@@ -56,7 +56,7 @@ class World:
         return int(self.task_positions_m.shape[0])
 
 
-#: Cells of one batched gains grid (`TimeDiscountedReward.marginal_gains_many`): 2 MiB of
+#: Cells of one batched gains grid (`TimeDiscountedReward.best_additions`): 2 MiB of
 #: float64, so that its temporaries stay in cache.
 GRID_CELLS = 1 << 18
 
@@ -76,8 +76,11 @@ class TimeDiscountedReward:
         self._discount = float(world.discount_per_s)
         available = world.agent_available_s
         self._available = np.zeros(world.n_agents) if available is None else available
+        self._available_s = np.asarray(self._available, dtype=np.float64)
         self._compatible = world.compatible
         self._bounds: np.ndarray | None = None  # `reach_bounds`, filled per agent
+        # `_alone_gains`, filled per agent.
+        self._alone = (np.zeros(self._agent_task_m.shape), np.zeros(world.n_agents, bool))
 
     def arrival_times_s(self, agent: int, path: Sequence[int]) -> np.ndarray:
         """Arrival time at each task of ``path``, in path order."""
@@ -129,49 +132,6 @@ class TimeDiscountedReward:
         """When each task of ``path`` would start: its arrival time."""
         return self.arrival_times_s(agent, path)
 
-    def marginal_gains_many(
-        self,
-        agents: Sequence[int],
-        paths: Sequence[Sequence[int]],
-        at_least: np.ndarray | None = None,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """`marginal_gains` of several agents at once: (A, N_t) gains and positions.
-
-        The same expressions, element for element, so every value is bit for bit the
-        one `marginal_gains` gives agent by agent.
-
-        Args:
-            agents: the agents.
-            paths: each one's path.
-            at_least: (A, N_t), optional: only gains that may reach these values are
-                wanted. A task whose gain is surely below (a gain never exceeds the
-                task's reward reached straight from the agent's start, `reach_bounds`)
-                is not computed and gets ``-inf``, its position 0.
-        """
-        n_tasks = self._values.shape[0]
-        gains = np.empty((len(agents), n_tasks))
-        positions = np.zeros((len(agents), n_tasks), dtype=np.int64)
-        empty = [a for a, path in enumerate(paths) if not path]
-        for a in empty:  # the paper's expression for an empty path, as `_gains` has it
-            gains[a], positions[a] = self._gains(agents[a], ())
-        rows = [a for a, path in enumerate(paths) if path]
-        wanted = None
-        if at_least is not None and rows:
-            bounds = self.reach_bounds(np.asarray(agents)[rows])
-            wanted = bounds >= np.asarray(at_least)[rows]
-        # In chunks whose grids stay in cache: each row is computed on its own anyway,
-        # and larger grids cost page faults and memory traffic.
-        longest = max((len(paths[a]) for a in rows), default=0)
-        chunk = max(1, GRID_CELLS // ((longest + 1) * n_tasks))
-        for start in range(0, len(rows), chunk):
-            part = rows[start : start + chunk]
-            mask = None if wanted is None else wanted[start : start + chunk]
-            g, q = self._gains_padded([agents[a] for a in part], [paths[a] for a in part], mask)
-            gains[part], positions[part] = g, q
-        if self._compatible is not None:
-            gains = np.where(self._compatible[np.asarray(agents)], gains, 0.0)
-        return gains, positions
-
     def reach_bounds(self, agents: np.ndarray) -> np.ndarray:
         """(A, N_t): no gain of these agents on a task exceeds this, whatever the path.
 
@@ -181,6 +141,23 @@ class TimeDiscountedReward:
         ``c_t exp(-discount (available + |a_i - x_t| / v_i))``: that value, raised by a
         margin far above rounding (1e-9 relative and absolute).
         """
+        return self._reach_bounds_of(agents)[agents]
+
+    def _alone_gains(self, agents: np.ndarray) -> np.ndarray:
+        """(N_a, N_t) `marginal_gains` on an empty path, filled in for these agents' rows.
+
+        The paper's expression for an empty path, as `_gains` has it; it depends on the
+        agent only, so each row is computed once.
+        """
+        cache, filled = self._alone
+        missing = [i for i in np.unique(agents).tolist() if not filled[i]]
+        for i in missing:
+            cache[i] = self.marginal_gains(i, ())[0]
+            filled[i] = True
+        return cache
+
+    def _reach_bounds_of(self, agents: np.ndarray) -> np.ndarray:
+        """(N_a, N_t) `reach_bounds`, filled in at least for these agents' rows."""
         cache = self._bounds
         if cache is None:
             cache = self._bounds = np.full(self._agent_task_m.shape, np.nan)
@@ -189,53 +166,87 @@ class TimeDiscountedReward:
             speed = self.world.agent_speeds_mps[missing][:, None]
             reach_s = self._available[missing][:, None] + self._agent_task_m[missing] / speed
             cache[missing] = self._values * np.exp(-self._discount * reach_s) * (1 + 1e-9) + 1e-9
-        return cache[agents]
+        return cache
 
-    def _gains_padded(
+    def best_additions(
         self,
         agents: Sequence[int],
         paths: Sequence[Sequence[int]],
-        wanted: np.ndarray | None = None,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """`_gains` for agents with non-empty paths, batched (see `marginal_gains_many`).
+        bids: np.ndarray,
+        winners: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The task each agent's bundle takes next by `edcbba.core.bundle.build_bundle`'s rule.
 
-        The grids are built and reduced by compiled loops (`edcbba.core.gains_kernel`),
-        exponentiated by numpy, in `_gains`' order of operations; ``wanted`` (rows x
-        N_t), if given: only these tasks, the others ``-inf``.
+        Agent ``agents[a]`` has path ``paths[a]`` (its bundle's tasks) and views
+        ``bids[agents[a]]``, ``winners[agents[a]]``. Its gains are `marginal_gains`',
+        bit for bit, computed only for the tasks whose `reach_bounds` reaches its bid
+        (no other can beat it), the choice made in the same compiled loop
+        (`edcbba.core.gains_kernel.best_additions`).
+
+        Returns:
+            Per agent: the task (-1: none beats its view with a positive gain), its
+            gain, and its insertion index into the path.
         """
         # Imported here: numba's import is heavy, and edcbba.core stays numpy only until
         # a batch is built.
-        from edcbba.core.gains_kernel import best_insertions, exponents  # noqa: PLC0415
+        from edcbba.core import gains_kernel, threads  # noqa: PLC0415
+        from edcbba.core.state import NO_WINNER  # noqa: PLC0415
 
+        n_rows, n_tasks = len(agents), self._values.shape[0]
+        task = np.full(n_rows, -1, dtype=np.int64)
+        gain = np.zeros(n_rows)
+        position = np.zeros(n_rows, dtype=np.int64)
+        index = np.asarray(agents, dtype=np.int64)
+        empty = [a for a, path in enumerate(paths) if not path]
+        if empty:
+            task[empty], gain[empty] = gains_kernel.best_of_rows(
+                self._alone_gains(index[empty]), index[empty], bids, winners, NO_WINNER
+            )
+        rows = [a for a, path in enumerate(paths) if path]
+        if not rows:
+            return task, gain, position
+        bounds = self._reach_bounds_of(index[rows])
+        compatible = self._compatible
+        check = compatible is not None
+        if compatible is None:
+            compatible = np.ones((1, 1), dtype=bool)
+        longest = max(len(paths[a]) for a in rows)
         lam = self._discount
-        n_rows = len(agents)
-        lengths = np.array([len(path) for path in paths], dtype=np.int64)
-        longest = int(lengths.max())
-        agent_idx = np.asarray(agents, dtype=np.intp)
-        speeds = self.world.agent_speeds_mps[agent_idx].astype(np.float64)
-        path_idx = np.zeros((n_rows, longest), dtype=np.intp)
-        times = np.zeros((n_rows, longest))
-        for a, path in enumerate(paths):
-            path_idx[a, : len(path)] = path
-            times[a, : len(path)] = self.arrival_times_s(agents[a], path)
-        real = np.arange(longest)[None, :] < lengths[:, None]
-        rewards = np.where(real, self._values[path_idx] * np.exp(-lam * times), 0.0)
-        # Padding at the end of the path: zeros that the reversed cumulative sum passes.
-        after = np.ascontiguousarray(np.cumsum(rewards[:, ::-1], axis=1)[:, ::-1])
-        n_tasks = self._values.shape[0]
-        if wanted is None:
-            columns = np.tile(np.arange(n_tasks), n_rows)
-            column_start = np.arange(n_rows + 1) * n_tasks
-        else:
-            columns = np.nonzero(wanted)[1]
-            column_start = np.concatenate(([0], np.cumsum(wanted.sum(axis=1))))
-        own, later, own_at, later_at = exponents(
-            agent_idx, path_idx, lengths, times, speeds, self._available, self._durations,
-            self._agent_task_m, self._task_task_m, lam, columns, column_start,
-        )  # fmt: skip
-        return best_insertions(np.exp(own), np.expm1(later), own_at, later_at, after,
-                               self._values, path_idx, lengths, columns, column_start,
-                               n_tasks)  # fmt: skip
+
+        def choose(part: list[int]) -> None:
+            """The choice of rows ``part``, written into their slots."""
+            lengths = np.array([len(paths[a]) for a in part], dtype=np.int64)
+            path_idx = np.zeros((len(part), int(lengths.max())), dtype=np.int64)
+            for n, a in enumerate(part):
+                path_idx[n, : lengths[n]] = paths[a]
+            who = index[part]
+            speeds = self.world.agent_speeds_mps[who].astype(np.float64)
+            times = gains_kernel.arrival_times(
+                who, path_idx, lengths, speeds, self._available_s, self._durations,
+                self._agent_task_m, self._task_task_m,
+            )  # fmt: skip
+            columns, column_start = gains_kernel.candidates(
+                who, path_idx, lengths, bids, bounds, compatible, check
+            )
+            real = np.arange(path_idx.shape[1])[None, :] < lengths[:, None]
+            rewards = np.where(real, self._values[path_idx] * np.exp(-lam * times), 0.0)
+            # Padding at the end of the path: zeros that the reversed cumulative sum passes.
+            after = np.ascontiguousarray(np.cumsum(rewards[:, ::-1], axis=1)[:, ::-1])
+            own, later, own_at, later_at = gains_kernel.exponents(
+                who, path_idx, lengths, times, speeds, self._available_s, self._durations,
+                self._agent_task_m, self._task_task_m, lam, columns, column_start,
+            )  # fmt: skip
+            task[part], gain[part], position[part] = gains_kernel.best_additions(
+                np.exp(own), np.expm1(later), own_at, later_at, after, self._values,
+                path_idx, lengths, columns, column_start, who, bids, winners, NO_WINNER,
+            )  # fmt: skip
+
+        # In chunks whose grids stay in cache, at least one a thread; each writes only
+        # its own rows' slots.
+        count = threads.threads_for(len(rows) * n_tasks)
+        chunk = max(1, min(GRID_CELLS // ((longest + 1) * n_tasks), -(-len(rows) // count)))
+        threads.map_parts(choose, [rows[s : s + chunk] for s in range(0, len(rows), chunk)], count)
+        return task, gain, position
 
     def _gains(self, agent: int, path: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
         speed = float(self.world.agent_speeds_mps[agent])

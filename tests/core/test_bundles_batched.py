@@ -1,9 +1,9 @@
-"""Gains and bundles computed for many agents at once are bit for bit the one-by-one ones.
+"""Bundles built for many agents at once are bit for bit the one-by-one ones.
 
-`TimeDiscountedReward.marginal_gains_many` pads paths to the longest; `build_bundles`
-builds the team's dirty agents side by side. Both must give exactly the values (not
-merely close ones) of `marginal_gains` and `build_bundle`, since every run's results
-depend on them.
+`TimeDiscountedReward.best_additions` computes several agents' gains (only those that
+can beat their views) and their next task; `build_bundles` builds the team's dirty
+agents side by side with it. Both must give exactly the values (not merely close ones)
+of `marginal_gains` and `build_bundle`, since every run's results depend on them.
 """
 
 from __future__ import annotations
@@ -19,41 +19,95 @@ from edcbba.core.state import NO_WINNER, TeamState
 from tests.conftest import make_world
 
 
-def _world(rng, n_agents, n_tasks, varied):
-    world = make_world(rng.uniform(0, 100, (n_agents, 2)), rng.uniform(0, 100, (n_tasks, 2)),
+def _world(rng, n_agents, n_tasks, varied, twins=False):
+    """A random world; with ``twins`` tasks come in pairs at one place and of one value,
+    so that two tasks' gains are exactly equal."""
+    tasks = rng.uniform(0, 100, (n_tasks, 2))
+    if twins:
+        tasks[1::2] = tasks[: n_tasks // 2 * 2 : 2]
+    world = make_world(rng.uniform(0, 100, (n_agents, 2)), tasks,
                        duration=3.0 if varied else 0.0, discount=0.02)  # fmt: skip
     if varied:
+        values = rng.choice([50.0, 100.0, 150.0], n_tasks)
+        if twins:
+            values[1::2] = values[: n_tasks // 2 * 2 : 2]
         world = dataclasses.replace(
             world,
             agent_speeds_mps=rng.uniform(0.5, 3.0, n_agents),
-            task_values=rng.choice([50.0, 100.0, 150.0], n_tasks),
+            task_values=values,
             agent_available_s=rng.choice([0.0, 5.0], n_agents),
             compatible=rng.uniform(size=(n_agents, n_tasks)) < 0.8,
         )
     return world
 
 
+def _views(rng, score, n_agents, n_tasks):
+    """Random views, a third of each agent's entries exactly its own first gains."""
+    winners = rng.integers(-1, n_agents, size=(n_agents, n_tasks))
+    bids = np.where(winners == NO_WINNER, 0.0, rng.choice([10.0, 40.0, 80.0], winners.shape))
+    for i in range(n_agents):
+        tied = rng.uniform(size=n_tasks) < 0.3
+        bids[i, tied] = score.marginal_gains(i, [])[0][tied]
+        winners[i, tied] = rng.integers(0, n_agents, size=int(tied.sum()))
+    return bids, winners
+
+
+@pytest.mark.parametrize("varied", [False, True])
+@pytest.mark.parametrize("seed", range(8))
+def test_the_task_taken_next_is_build_bundles_choice_from_every_gain(seed, varied):
+    """`best_additions` against `build_bundle`'s rule on every task's `marginal_gains`."""
+    rng = np.random.default_rng(seed)
+    n_agents, n_tasks = 9, 40
+    world = _world(rng, n_agents, n_tasks, varied, twins=seed % 2 == 1)
+    score = TimeDiscountedReward(world)
+    bids, winners = _views(rng, score, n_agents, n_tasks)
+    bids[0] = 1e9  # nothing beats this view
+    agents = list(range(n_agents))
+    paths = [[int(t) for t in rng.permutation(n_tasks)[: rng.integers(0, 6)]] for _ in agents]
+    tasks, gains, positions = score.best_additions(agents, paths, bids, winners)
+    for i, path in zip(agents, paths, strict=True):
+        g, where = score.marginal_gains(i, path)
+        y, z = bids[i], winners[i]
+        beats = (g > y) | ((g == y) & (z != NO_WINNER) & (i < z))
+        beats[path] = False
+        j = int(np.argmax(np.where(beats, g, -np.inf)))
+        if beats[j] and g[j] > 0.0:
+            assert (tasks[i], gains[i], positions[i]) == (j, g[j], where[j])
+        else:
+            assert tasks[i] == -1
+    assert (tasks >= 0).any() and (tasks == -1).any()
+
+
 @pytest.mark.parametrize("varied", [False, True])
 @pytest.mark.parametrize("seed", range(6))
-def test_gains_of_many_agents_equal_each_agents_gains(seed, varied):
-    rng = np.random.default_rng(seed)
+def test_no_gain_exceeds_its_reach_bound(seed, varied):
+    """A task whose bound is below the agent's bid cannot beat it: the pruning is exact."""
+    rng = np.random.default_rng(200 + seed)
     world = _world(rng, 7, 30, varied)
     score = TimeDiscountedReward(world)
-    agents = list(range(7))
-    paths = [[int(t) for t in rng.permutation(30)[: rng.integers(0, 6)]] for _ in agents]
-    gains, positions = score.marginal_gains_many(agents, paths)
-    for a, path in zip(agents, paths, strict=True):
-        one, where = score.marginal_gains(a, path)
-        np.testing.assert_array_equal(gains[a], one)
-        np.testing.assert_array_equal(positions[a], where)
+    bounds = score.reach_bounds(np.arange(7))
+    for i in range(7):
+        for _ in range(5):
+            path = [int(t) for t in rng.permutation(30)[: rng.integers(0, 6)]]
+            assert np.all(score.marginal_gains(i, path)[0] < bounds[i])
 
 
+@pytest.mark.parametrize(("n_agents", "n_tasks", "k", "threads"),
+                         [(8, 25, 4, 1), (30, 120, 5, 1), (30, 120, 5, 3)])  # fmt: skip
 @pytest.mark.parametrize("varied", [False, True])
 @pytest.mark.parametrize("seed", range(6))
-def test_bundles_built_together_equal_bundles_built_one_by_one(seed, varied):
+def test_bundles_built_together_equal_bundles_built_one_by_one(
+    seed, varied, n_agents, n_tasks, k, threads, monkeypatch
+):
+    """Some views hold exactly an agent's own gains, so equal bids go to the lower index;
+    twin tasks have equal gains, so the lower task goes first; with ``threads`` 3 the
+    agents' gains are split over 3 threads."""
+    from edcbba.core import threads as core_threads
+
+    monkeypatch.setattr(core_threads, "THREADED_CELLS", 1 if threads > 1 else 1 << 60)
+    monkeypatch.setattr(core_threads, "usable_cores", lambda: threads)
     rng = np.random.default_rng(100 + seed)
-    n_agents, n_tasks, k = 8, 25, 4
-    world = _world(rng, n_agents, n_tasks, varied)
+    world = _world(rng, n_agents, n_tasks, varied, twins=seed % 2 == 1)
     score = TimeDiscountedReward(world)
 
     def team_with_views():
@@ -62,6 +116,11 @@ def test_bundles_built_together_equal_bundles_built_one_by_one(seed, varied):
         team.winners[:] = r.integers(-1, n_agents, size=(n_agents, n_tasks))
         team.winning_bids[:] = np.where(team.winners == NO_WINNER, 0.0,
                                         r.choice([10.0, 40.0, 80.0], (n_agents, n_tasks)))  # fmt: skip
+        for i in range(n_agents):  # ties: a view holding the agent's own first gains
+            own = score.marginal_gains(i, [])[0]
+            tied = r.uniform(size=n_tasks) < 0.3
+            team.winning_bids[i, tied] = own[tied]
+            team.winners[i, tied] = r.integers(0, n_agents, size=int(tied.sum()))
         for state in team.agents[::2]:  # some agents start with part of a bundle
             task = int(r.integers(n_tasks))
             state.bundle.append(task)
@@ -70,7 +129,7 @@ def test_bundles_built_together_equal_bundles_built_one_by_one(seed, varied):
         return team
 
     together, apart = team_with_views(), team_with_views()
-    dirty = [0, 1, 3, 4, 6, 7]
+    dirty = [i for i in range(n_agents) if i % 3 != 2]
     build_bundles(together, dirty, score, k)
     for i in dirty:
         build_bundle(apart.agents[i], score, k)
@@ -79,30 +138,3 @@ def test_bundles_built_together_equal_bundles_built_one_by_one(seed, varied):
     for a, b in zip(together.agents, apart.agents, strict=True):
         assert a.bundle == b.bundle and a.path == b.path
     assert any(len(together.agents[i].bundle) > 1 for i in dirty)
-
-
-@pytest.mark.parametrize("varied", [False, True])
-@pytest.mark.parametrize("seed", range(6))
-def test_gains_wanted_at_least_a_floor_are_every_gain_that_reaches_it(seed, varied):
-    """`at_least` only skips gains below the floor: every gain at or above it is computed,
-    bit for bit; floors at, just above and just below the true gains."""
-    rng = np.random.default_rng(200 + seed)
-    world = _world(rng, 7, 30, varied)
-    score = TimeDiscountedReward(world)
-    agents = list(range(7))
-    paths = [[int(t) for t in rng.permutation(30)[: rng.integers(0, 6)]] for _ in agents]
-    full, where = score.marginal_gains_many(agents, paths)
-    bounds = score.reach_bounds(np.asarray(agents))
-    assert np.all(full <= bounds)
-    scale = rng.choice([1.0, 1.0 + 1e-15, 1.0 - 1e-15, 0.5, 3.0], size=full.shape)
-    floor = full * scale
-    pruned, at = score.marginal_gains_many(agents, paths, at_least=floor)
-    reached = full >= floor
-    np.testing.assert_array_equal(pruned[reached], full[reached])
-    on_path = np.zeros_like(reached)
-    for a, path in enumerate(paths):
-        on_path[a, path] = True
-    computed = reached & (full != 0.0) & ~on_path
-    np.testing.assert_array_equal(at[computed], where[computed])
-    assert np.all((pruned == full) | (pruned == -np.inf) | (pruned == 0.0))
-    assert (pruned == -np.inf).any()  # some were skipped

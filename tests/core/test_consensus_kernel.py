@@ -54,11 +54,12 @@ def test_a_whole_round_in_one_loop_equals_the_deliveries_applied_step_by_step(
     with ``threads`` 3 the round is split by receiver over 3 threads.
     """
     from edcbba.core import consensus_kernel
+    from edcbba.core import threads as core_threads
     from edcbba.messages import StateMessage, row_digests
 
     monkeypatch.setattr(consensus_kernel, "BLOCK_SENDERS", block)
-    monkeypatch.setattr(consensus_kernel, "THREADED_CELLS", 1 if threads > 1 else 1 << 60)
-    monkeypatch.setattr(consensus_kernel, "_threads", lambda: threads)
+    monkeypatch.setattr(core_threads, "THREADED_CELLS", 1 if threads > 1 else 1 << 60)
+    monkeypatch.setattr(core_threads, "usable_cores", lambda: threads)
     from edcbba.sync import _moved, apply_arrived
     from edcbba.sync_bulk import BulkArrivals, apply_broadcasts
     from netsim import Broadcast, Delivery
