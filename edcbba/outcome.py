@@ -69,6 +69,8 @@ class RunContext:
             driver reads them at the moment of agreement. None: no channel counters.
         broadcasts: the medium's `netsim.Medium.collect_broadcasts`, where it has one:
             the sync driver may switch the medium to whole broadcasts with it.
+        send_each: the medium's `netsim.Medium.send_each`, where it has one: the sync
+            driver sends a round's messages with it, in one call.
         clock: sync mode: time each agent's consensus and bundle on its own
             (``algorithm.time_agents``); None (the default): the team is computed in
             bulk and nothing is timed.
@@ -89,6 +91,7 @@ class RunContext:
     channel_counts: Callable[[], Mapping[str, float | int]] | None = None
     broadcasts: Callable[[], Callable[[], list] | None] | None = None
     clock: AgentClock | None = None
+    send_each: Callable[[Sequence[tuple[int, object, int]]], None] | None = None
 
 
 @dataclass

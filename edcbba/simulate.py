@@ -121,6 +121,7 @@ def _drive(algo, channel, world, mission, team_score, env, medium, observer, on_
         on_round=on_round,
         channel_counts=medium.counts,
         broadcasts=getattr(medium, "collect_broadcasts", None),
+        send_each=getattr(medium, "send_each", None),
         clock=AgentClock.start(world.n_agents) if algo.time_agents else None,
     )
     if mission is None:

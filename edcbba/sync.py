@@ -149,11 +149,11 @@ class _Heard:
     """What one round's consensus phase saw: per agent, stale evidence and digests."""
 
     stale: np.ndarray
-    digests: list[list[DigestMessage]]
+    digests: Sequence[Sequence[DigestMessage]]
     causes: list[list[Delivery]] | None
     dirty: np.ndarray
-    full: list[list[Delivery]]
-    arrived: list[list[Delivery]]
+    full: Sequence[Sequence[Delivery]]
+    arrived: Sequence[Sequence[Delivery]]
 
 
 def _consensus_phase(
@@ -181,7 +181,7 @@ def _consensus_phase(
         )  # fmt: skip
     if bulk is not None:
         heard_digests, dirty = apply_broadcasts(team, bulk.take(), bulk)
-        nothing: list[list[Delivery]] = [[] for _ in range(n_agents)]
+        nothing: list[Sequence[Delivery]] = [()] * n_agents
         stale = np.zeros(n_agents, dtype=bool)
         return _Heard(stale, heard_digests, None, dirty, nothing, nothing)
     bids_before, winners_before = team.winning_bids.copy(), team.winners.copy()
@@ -386,25 +386,42 @@ def _send_phase(
     round_index = seen.round_index
     full_sent = digests_sent = bytes_sent = 0
     senders: list[int] = []
+    sends: list[tuple[int, object, int]] = []
     snapshot = None
-    for i in range(len(ctx.radios)) if agents is None else agents:
-        radio = ctx.radios[i]
-        action = protocol.decide(seen.of(i), states[i])
-        if action == Send.FULL:
+    deciding = range(len(ctx.radios)) if agents is None else agents
+    # Decided at once where the protocol reads nothing but `changed`; then only the
+    # agents that send are visited.
+    decided = protocol.decide_round(seen.changed)
+    if decided is not None:
+        deciding = np.asarray(deciding, dtype=np.int64)
+        deciding = deciding[decided[deciding] != Send.NOTHING].tolist()
+        decided = decided.tolist()
+    full, digest_only = Send.FULL, Send.DIGEST
+    neighbours, sent = features.pruning.neighbours, features.evidence.sent
+    for i in deciding:
+        action = decided[i] if decided is not None else protocol.decide(seen.of(i), states[i])
+        if action == full:
             if snapshot is None:
                 snapshot = (*last_state, team.timestamps.copy())
-            message = StateMessage(snapshot, i, round_index, features.pruning.neighbours(i))
-            radio.send(message, full_size)
-            features.evidence.sent(message)
+            message = StateMessage(snapshot, i, round_index, neighbours(i))
+            sends.append((i, message, full_size))
+            sent(message)
             full_sent += 1
             bytes_sent += full_size
             senders.append(i)
-        elif action == Send.DIGEST:
+        elif action == digest_only:
             digest = state_digest(team.winning_bids[i], team.winners[i])
-            radio.send(DigestMessage(i, digest, round_index), sizes.digest)
+            sends.append((i, DigestMessage(i, digest, round_index), sizes.digest))
             digests_sent += 1
             bytes_sent += sizes.digest
             senders.append(i)
+    # Nothing above reads the medium, so sending after the loop, in the same order, is
+    # sending in it.
+    if ctx.send_each is not None:
+        ctx.send_each(sends)
+    else:
+        for i, message, size in sends:
+            ctx.radios[i].send(message, size)
     return full_sent, digests_sent, bytes_sent, senders
 
 

@@ -89,7 +89,7 @@ class BulkArrivals:
 
 def apply_broadcasts(
     team: TeamState, broadcasts: Sequence[Broadcast], bulk: BulkArrivals
-) -> tuple[list[list[DigestMessage]], np.ndarray]:
+) -> tuple[list[Sequence[DigestMessage]], np.ndarray]:
     """Consensus phase on a round's broadcasts, as `edcbba.sync.apply_arrived` on deliveries.
 
     Each receiver's full messages are applied in (sender, send time) order, the order
@@ -106,13 +106,15 @@ def apply_broadcasts(
         whether its winning bids or winners differ from before the round.
     """
     n_agents = len(team.agents)
-    digests: list[list[DigestMessage]] = [[] for _ in range(n_agents)]
+    digests: list[Sequence[DigestMessage]] = [()] * n_agents
     full = []
     for b in broadcasts:
         if isinstance(b.payload, StateMessage):
             full.append(b)
         elif isinstance(b.payload, DigestMessage):
             for receiver in b.receivers.tolist():
+                if not digests[receiver]:
+                    digests[receiver] = []
                 digests[receiver].append(b.payload)
     if not full:
         return digests, np.zeros(n_agents, dtype=bool)

@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import math
 import operator
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import networkx as nx
 import numpy as np
@@ -232,6 +232,18 @@ class Medium:
             radio = Radio(self.env, node, self._transmitter)
             self._radios[node] = radio
         return radio
+
+    def send_each(self, sends: Sequence[tuple[int, object, int]]) -> None:
+        """Each (node, payload, size in bytes) sent by the node's radio, in turn, now.
+
+        The same as ``radio(node).send(payload, size)`` for each in this order, for a
+        driver that sends many messages at one instant: on the default level with whole
+        broadcasts (`collect_broadcasts`) without the per-message calls.
+        """
+        for node, _, _ in sends:
+            if self._radios[node] is None:
+                self.radio(node)
+        self._transmitter.send_each(sends)
 
     def airtime_s(self, size_bytes: int) -> float:
         """Return the on-air time of a message of `size_bytes` (MAC waits excluded).

@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING, NamedTuple, Protocol
 import numpy as np
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     import simpy
 
 __all__ = [
@@ -250,6 +252,9 @@ class Transmitter(Protocol):
 
     def send(self, node: int, payload: object, size_bytes: int) -> None:
         """Take a message from `node`."""
+
+    def send_each(self, sends: Sequence[tuple[int, object, int]]) -> None:
+        """`send` for each (node, payload, size in bytes) in turn."""
 
     def when_idle(self, node: int) -> simpy.Event:
         """Return an event that fires once `node` has nothing queued or on the air."""

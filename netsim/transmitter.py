@@ -72,7 +72,7 @@ class DirectTransmitter:
         """Put one frame of `sender` on the air now."""
         size = check_size(size_bytes)
         if self.bulk is not None and self._before_frame is None:
-            self._send_whole(sender, payload, size)
+            self._send_whole(((sender, payload, size),))
             return
         now = self.env.now
         if self._before_frame is not None:
@@ -127,29 +127,45 @@ class DirectTransmitter:
         counters.drops_loss += neighbours.size - receivers.size
         return neighbours, receivers
 
-    def _send_whole(self, sender: int, payload: object, size: int) -> None:
-        """`send` for a reader of whole broadcasts on a static topology, untraced.
+    def send_each(self, sends: Sequence[tuple[int, object, int]]) -> None:
+        """`send` for each (sender, payload, size in bytes) in turn, all now."""
+        if self.bulk is None or self._before_frame is not None:
+            for sender, payload, size_bytes in sends:
+                self.send(sender, payload, size_bytes)
+            return
+        self._send_whole([(sender, payload, check_size(size)) for sender, payload, size in sends])
 
-        The same counters, loss draws, arrivals and end time as `send` (the same
-        expressions on the same values), without the observer's calls (no trace) and
-        with each neighbour's airtime plus delay computed once per sender and size.
+    def _send_whole(self, sends: Sequence[tuple[int, object, int]]) -> None:
+        """`send` of each (sender, payload, size) for a reader of whole broadcasts, untraced.
+
+        On a static topology: the same counters, loss draws, arrivals and end time as
+        `send` (the same expressions on the same values), without the observer's calls
+        (no trace), with each frame size's airtime computed once per call and each
+        neighbour's airtime plus delay once per sender and size.
         """
         now = self.env.now
-        frame_size = size + self.config.header_bytes
-        airtime = self.config.frame_airtime_s(frame_size)
-        neighbours, receivers = self._on_air(sender, now, frame_size, airtime)
-        if receivers.size == 0:
-            return
-        topology = self._topology
-        key = (sender, airtime)
-        offsets = self._offsets.get(key)
-        if offsets is None:
-            delays_s = topology.distances_m[sender, neighbours] / self.config.propagation_speed_mps
-            offsets = self._offsets[key] = airtime + delays_s
-        if receivers is not neighbours:
-            offsets = offsets[np.searchsorted(neighbours, receivers)]
-        broadcast = Broadcast(sender, payload, size, now, receivers, now + offsets)
-        self.bulk.append((now + (airtime + topology.max_delay_s[sender]), broadcast))
+        header = self.config.header_bytes
+        airtimes: dict[int, float] = {}
+        max_delay_s = self._topology.max_delay_s
+        offsets_of = self._offsets
+        bulk = self.bulk
+        for sender, payload, size in sends:
+            frame_size = size + header
+            airtime = airtimes.get(frame_size)
+            if airtime is None:
+                airtime = airtimes[frame_size] = self.config.frame_airtime_s(frame_size)
+            neighbours, receivers = self._on_air(sender, now, frame_size, airtime)
+            if receivers.size == 0:
+                continue
+            offsets = offsets_of.get((sender, airtime))
+            if offsets is None:
+                distances_m = self._topology.distances_m[sender, neighbours]
+                delays_s = distances_m / self.config.propagation_speed_mps
+                offsets = offsets_of[(sender, airtime)] = airtime + delays_s
+            if receivers is not neighbours:
+                offsets = offsets[np.searchsorted(neighbours, receivers)]
+            broadcast = Broadcast(sender, payload, size, now, receivers, now + offsets)
+            bulk.append((now + (airtime + max_delay_s[sender]), broadcast))
 
     def when_idle(self, node: int) -> simpy.Event:
         """Return a timeout to the end of `node`'s last frame (now if none is on the air)."""
@@ -241,6 +257,11 @@ class ContentionTransmitter:
         self._not_self = ~np.eye(n, dtype=bool)
 
     # Queue -----------------------------------------------------------------------
+
+    def send_each(self, sends: Sequence[tuple[int, object, int]]) -> None:
+        """`send` for each (node, payload, size in bytes) in turn."""
+        for node, payload, size_bytes in sends:
+            self.send(node, payload, size_bytes)
 
     def send(self, node: int, payload: object, size_bytes: int) -> None:
         """Queue a message of `node` (replacing one not yet on the air)."""

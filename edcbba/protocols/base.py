@@ -14,6 +14,8 @@ import enum
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+import numpy as np
+
 from edcbba.protocols.features import AsyncFeatures, SyncFeatures
 
 __all__ = ["MAX_PERIOD", "Observation", "Protocol", "Send", "is_round_count"]
@@ -83,6 +85,16 @@ class Protocol:
     def decide(self, obs: Observation, state: Any) -> Send:
         """What to send now; may update the agent's ``state``."""
         raise NotImplementedError
+
+    def decide_round(self, changed: np.ndarray) -> np.ndarray | None:
+        """Every agent's sync-mode `decide` at once, for a protocol that reads only this.
+
+        ``changed``: per agent, `Observation.changed`. A protocol that keeps no timers
+        and whose sync decision reads nothing else of its observation (``rebroadcast``
+        is always true in sync mode) returns each agent's `Send`; None (the default):
+        the driver asks each agent.
+        """
+        return None
 
     def next_decision(self, state: Any) -> int | None:
         """The round at which the agent wants to decide again even if nothing arrives.

@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+import numpy as np
+
 from edcbba.protocols.base import Observation, Protocol, Send
 
 
@@ -17,3 +19,7 @@ class AlwaysSend(Protocol):
 
     def decide(self, obs: Observation, state: Any = None) -> Send:  # noqa: D102
         return Send.FULL if obs.rebroadcast or obs.changed else Send.NOTHING
+
+    def decide_round(self, changed: np.ndarray) -> np.ndarray:
+        """Sync mode: every agent a full message (``rebroadcast`` is always true there)."""
+        return np.full(changed.shape, Send.FULL, dtype=np.int64)

@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+import numpy as np
+
 from edcbba.protocols.base import Observation, Protocol, Send
 
 
@@ -22,3 +24,7 @@ class SendOnChange(Protocol):
 
     def decide(self, obs: Observation, state: Any = None) -> Send:  # noqa: D102
         return Send.FULL if obs.changed else Send.NOTHING
+
+    def decide_round(self, changed: np.ndarray) -> np.ndarray:
+        """Sync mode: a full message from every agent that changed."""
+        return np.where(changed, Send.FULL, Send.NOTHING).astype(np.int64)

@@ -204,3 +204,27 @@ def test_features_follow_the_parameters():
     assert not plain.pruning.carries_neighbours and not plain.break_ties
     assert make_protocol("ed-cbba-digest").async_features().vouches
     assert not make_protocol("cbba").async_features().vouches
+
+
+@pytest.mark.parametrize("name", sorted(PROTOCOLS))
+def test_a_round_decided_at_once_is_each_agent_deciding(name):
+    """Where a protocol decides a sync round at once (`Protocol.decide_round`), every
+    agent's decision is its `decide` on any observation with that ``changed``: the other
+    fields, its timers and the round do not move it."""
+    import numpy as np
+
+    rng = np.random.default_rng(len(name))
+    changed = rng.uniform(size=60) < 0.5
+    decided = make_protocol(name).decide_round(changed)
+    if decided is None:
+        assert name not in ("cbba", "ed-cbba")  # the two the sync driver decides at once
+        return
+    assert decided.shape == changed.shape
+    for r in range(5):
+        agents = [Agent(name) for _ in changed]
+        for i, agent in enumerate(agents):
+            flags = rng.uniform(size=4) < 0.5
+            seen = obs(r, bool(changed[i]), *map(bool, flags), shown=rng.integers(0, 60, 3))
+            assert agent.decide(seen) == decided[i]
+    expected = {Send.FULL} if name == "cbba" else {Send.FULL, Send.NOTHING}
+    assert set(decided.tolist()) == expected
