@@ -118,6 +118,9 @@ def apply_broadcasts(
                 digests[receiver].append(b.payload)
     if not full:
         return digests, np.zeros(n_agents, dtype=bool)
+    if bulk.quiet is not None and bulk.quiet.repeats(full, bulk, heard_digests=digests):
+        return digests, np.zeros(n_agents, dtype=bool)
+    delivered = list(full)
     # Per receiver, by sender then send time; ties keep delivery order: the messages in
     # (sender, send time) order (a stable sort), each receiver's pairs in that order.
     full.sort(key=lambda b: (b.sender, b.sent_s))
@@ -139,7 +142,7 @@ def apply_broadcasts(
         mine = pair_group == g if len(distinct) > 1 else slice(None)
         sender_hash[mine] = bulk.of_snapshot(snapshot)[senders[mine]]
 
-    if _quiet_round(team, bulk, receivers, senders, arrivals_s, sender_hash, distinct):
+    if _quiet_round(team, bulk, receivers, senders, arrivals_s, sender_hash, distinct, delivered):
         return digests, np.zeros(n_agents, dtype=bool)
     if bulk.quiet is not None:
         bulk.flush(team)
@@ -153,12 +156,15 @@ def apply_broadcasts(
     return digests, moved
 
 
-def _quiet_round(team, bulk, receivers, senders, arrivals_s, sender_hash, distinct) -> bool:
+def _quiet_round(
+    team, bulk, receivers, senders, arrivals_s, sender_hash, distinct, delivered
+) -> bool:
     """Is this a quiet round, whose timestamp merges `QuietRounds` may put off?
 
     Every message carries its receiver's own (y, z), so nothing but timestamps changes
     and nothing reads them; the messages are this round's only, none is in flight, and
     the same senders reach the same receivers as in the quiet rounds before, later.
+    ``delivered``: the round's full messages in delivery order.
     """
     if bulk.in_flight is None or bulk.in_flight() or len(distinct) != 1:
         return False
@@ -169,6 +175,7 @@ def _quiet_round(team, bulk, receivers, senders, arrivals_s, sender_hash, distin
         if not team.timestamps.max() < arrivals_s.min():
             return False
         quiet = bulk.quiet = QuietRounds.start(team, receivers, senders)
+        quiet.remember(delivered, bulk)
     elif not quiet.continues(receivers, senders, arrivals_s):
         return False
     quiet.log(arrivals_s, len(team.agents))
@@ -196,6 +203,8 @@ class QuietRounds:
             `KEPT_BEFORE_WINDOW`.
         latest_s: the last round's latest reception.
         windowed: whether `rounds` keeps only the last D + 1.
+        pattern, hashes: the first quiet round's messages as `repeats` compares them
+            (None where a sender sent two).
     """
 
     before: np.ndarray
@@ -205,11 +214,62 @@ class QuietRounds:
     latest_s: float = -np.inf
 
     windowed: bool = False
+    pattern: dict[int, tuple[int, np.ndarray]] | None = None
+    hashes: tuple[np.ndarray, np.ndarray] | None = None
 
     @classmethod
     def start(cls, team: TeamState, receivers: np.ndarray, senders: np.ndarray) -> QuietRounds:
         """From the first quiet round's pairs."""
         return cls(team.timestamps.copy(), receivers.copy(), senders.copy(), deque())
+
+    def remember(self, delivered: Sequence[Broadcast], bulk: BulkArrivals) -> None:
+        """Keep the first quiet round's messages as `repeats` compares them.
+
+        Per sender (one message each), its place in sender order and its receiver
+        array; the team's row hashes and the snapshot's.
+        """
+        if len({b.sender for b in delivered}) == len(delivered):
+            by_sender = sorted(delivered, key=lambda b: b.sender)
+            self.pattern = {b.sender: (n, b.receivers) for n, b in enumerate(by_sender)}
+            snapshot = delivered[0].payload.snapshot
+            self.hashes = (bulk.digests.copy(), bulk.of_snapshot(snapshot).copy())
+
+    def repeats(
+        self, full: Sequence[Broadcast], bulk: BulkArrivals, heard_digests: Sequence
+    ) -> bool:
+        """Is this round the first quiet round again, in O(N_a)? If so it is logged.
+
+        As many messages, each from a sender of the first quiet round to the very same
+        receiver array (the medium's read-only neighbour arrays, replaced, never
+        written, when a link changes), with one snapshot, no digest heard and nothing
+        in flight; the team's row hashes and the snapshot's are those of the first
+        quiet round, so every message again carries its receiver's view; and every
+        reception is later than the last round's. These are `_quiet_round`'s
+        conditions, on the same pairs in the same (sender) order.
+        """
+        pattern = self.pattern
+        if pattern is None or len(full) != len(pattern) or bulk.in_flight():
+            return False
+        if any(heard_digests):
+            return False
+        snapshot = full[0].payload.snapshot
+        arrivals: list[np.ndarray | None] = [None] * len(full)
+        for b in full:
+            place, receivers = pattern.get(b.sender, (None, None))
+            if b.receivers is not receivers or b.payload.snapshot is not snapshot:
+                return False
+            if arrivals[place] is not None:  # a second message from this sender
+                return False
+            arrivals[place] = b.arrivals_s
+        team_hashes, snapshot_hashes = self.hashes
+        if not (np.array_equal(bulk.digests, team_hashes)
+                and np.array_equal(bulk.of_snapshot(snapshot), snapshot_hashes)):  # fmt: skip
+            return False
+        arrivals_s = np.concatenate(arrivals)
+        if not arrivals_s.min() > self.latest_s:
+            return False
+        self.log(arrivals_s, bulk.digests.shape[0])
+        return True
 
     def log(self, arrivals_s: np.ndarray, n_agents: int) -> None:
         """One more quiet round; past `KEPT_BEFORE_WINDOW`, only the last D + 1 are kept.

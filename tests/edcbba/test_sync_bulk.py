@@ -110,6 +110,34 @@ def test_quiet_rounds_replayed_from_a_window_give_the_timestamps_of_every_merge(
     assert len(replays) == 1 and replays[0][0] == replays[0][1] < skipped
 
 
+@pytest.mark.parametrize("protocol", ["cbba", "ed-cbba"])
+def test_a_quiet_round_that_repeats_the_first_is_recognised_without_its_pairs(
+    monkeypatch, protocol
+):
+    """After the first quiet round, each one that repeats it (the same receiver arrays
+    from the same senders) is logged from its broadcasts alone, to the same run."""
+    import edcbba.sync_bulk as sync_bulk
+
+    seen = []
+    real = sync_bulk.QuietRounds.repeats
+
+    def repeats(self, *args, **kwargs):
+        seen.append(real(self, *args, **kwargs))
+        return seen[-1]
+
+    monkeypatch.setattr(sync_bulk.QuietRounds, "repeats", repeats)
+    text = WORLD.format(seed=5, side=80, agents=40, tasks=80, placement="chained, link_range_m: 10",
+                        range_m=10, k=4, protocol=protocol, loss="{model: none}",
+                        mobility="")  # fmt: skip
+    bulk, plain = _both(monkeypatch, text)
+    _same(bulk, plain)
+    if protocol == "cbba":  # every quiet round but the first repeats it
+        quiet = bulk.log.rounds - bulk.log.convergence_round
+        assert seen.count(True) >= quiet - 2 > 0
+    else:  # ED-CBBA sends nothing once quiet
+        assert seen.count(True) == 0
+
+
 def test_the_medium_offers_whole_broadcasts_only_where_it_makes_no_delivery_objects():
     import simpy
 
