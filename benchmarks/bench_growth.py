@@ -9,7 +9,7 @@ the median of 5 runs, since t(50) is a tenth of a second). A second table holds 
 and varies N_t (CBBA): memory against the tasks. Usage:
 python benchmarks/bench_growth.py [--agents 25 50 100 200 400 1000] [--protocols cbba ...]
     [--digest-up-to 400] [--repeats 5] [--tasks-at 100 --tasks 100 200 400 800 1600]
-The default takes about 20 minutes on 2 cores (N_a = 1000: about 7 min per protocol).
+The default takes about 12 minutes on 2 cores (N_a = 1000: about 2 min per protocol).
 """
 
 from __future__ import annotations
