@@ -240,9 +240,10 @@ class Medium:
         driver that sends many messages at one instant: on the default level with whole
         broadcasts (`collect_broadcasts`) without the per-message calls.
         """
+        radios = self._radios
         for node, _, _ in sends:
-            if self._radios[node] is None:
-                self.radio(node)
+            if type(node) is not int or not 0 <= node < self.n_nodes or radios[node] is None:
+                self.radio(node)  # checks the node, makes its radio
         self._transmitter.send_each(sends)
 
     def airtime_s(self, size_bytes: int) -> float:

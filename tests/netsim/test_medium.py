@@ -65,3 +65,12 @@ def test_sending_many_at_once_is_sending_each_in_turn(medium_for, config, whole)
         got.append((seen, medium.counts()))
     assert got[0] == got[1]
     assert got[0][0] and got[0][1]["receptions"] > 0
+
+
+@pytest.mark.parametrize(("node", "error"), [(-1, ValueError), (12, ValueError), (1.5, TypeError)])
+def test_sending_many_at_once_refuses_a_node_that_is_not_there(medium_for, node, error):
+    """As `Medium.radio` does: nothing is sent from a node outside 0..n_nodes-1."""
+    _, medium = medium_for(_IDEAL, np.zeros((12, 2)).tolist())
+    with pytest.raises(error):
+        medium.send_each([(0, "ok", 10), (node, "bad", 10)])
+    assert medium.counts()["transmissions"] == 0
