@@ -51,16 +51,18 @@ def build_bundles(
 
     Each agent adds tasks by the same rule and in the same order as `build_bundle`; the
     agents only read and write their own rows, so building them side by side is
-    building them one by one. Where the score is the default one, each iteration's
-    gains and choice come from `TimeDiscountedReward.best_additions` (its gains bit for
-    bit `marginal_gains`'); any other score (planned starts, missions) is built agent
-    by agent.
+    building them one by one. Where the score batches them (`batches_bundles`: the
+    default score and the time-window score), each iteration's gains and choice come
+    from its `best_additions` (its gains bit for bit `marginal_gains`'); any other score
+    (missions, a subclass) is built agent by agent.
     """
-    if type(score) is not TimeDiscountedReward:
+    batches = getattr(score, "batches_bundles", None)
+    if batches is None or not batches():
         for i in agents:
             build_bundle(team.agents[i], score, bundle_size)
         return
     bids, winners = team.winning_bids, team.winners
+    inserted = getattr(score, "inserted", None)
     active = [team.agents[i] for i in agents if len(team.agents[i].bundle) < bundle_size]
     while active:
         tasks, gains, positions = score.best_additions(
@@ -71,6 +73,8 @@ def build_bundles(
             state, j = active[a], int(tasks[a])
             state.bundle.append(j)
             state.path.insert(int(positions[a]), j)
+            if inserted is not None:
+                inserted(state.index, j)
             state.winning_bids[j] = gains[a]
             state.winners[j] = state.index
             if len(state.bundle) < bundle_size:

@@ -115,6 +115,10 @@ class TimeDiscountedReward:
         legs.extend(self._task_task_m[a, b] for a, b in zip(path[:-1], path[1:], strict=True))
         return float(sum(legs))
 
+    def batches_bundles(self) -> bool:
+        """`best_additions` reproduces `marginal_gains` for this class (not a subclass)."""
+        return type(self) is TimeDiscountedReward
+
     def marginal_gains(self, agent: int, path: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
         """Bid of ``agent`` on every task given its path (Eq. 5), and where it would go.
 

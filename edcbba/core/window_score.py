@@ -27,7 +27,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from edcbba.core.score import TimeDiscountedReward, World
+from edcbba.core.score import GRID_CELLS, TimeDiscountedReward, World
 
 __all__ = ["TimeWindowReward"]
 
@@ -66,6 +66,76 @@ class TimeWindowReward(TimeDiscountedReward):
     def inserted(self, agent: int, task: int) -> None:
         """``task`` joined the agent's path where its last bid put it: record its start."""
         self._planned[agent][task] = float(self._last_start[agent, task])
+
+    def batches_bundles(self) -> bool:
+        """`best_additions` reproduces `marginal_gains` for this class (not a subclass)."""
+        return type(self) is TimeWindowReward
+
+    def best_additions(
+        self,
+        agents: Sequence[int],
+        paths: Sequence[Sequence[int]],
+        bids: np.ndarray,
+        winners: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The task each agent's bundle takes next by `edcbba.core.bundle.build_bundle`'s rule.
+
+        Agent ``agents[a]`` has path ``paths[a]`` and views ``bids[agents[a]]``,
+        ``winners[agents[a]]``. Its bids are `marginal_gains`', bit for bit
+        (`edcbba.core.window_kernel`), and the chosen task's start is kept for
+        `inserted`, as `marginal_gains` keeps it.
+
+        Returns:
+            Per agent: the task (-1: none beats its view with a positive bid), its bid,
+            and its insertion index into the path.
+        """
+        # Imported here: numba's import is heavy (as in the default score).
+        from edcbba.core import threads, window_kernel  # noqa: PLC0415
+        from edcbba.core.state import NO_WINNER  # noqa: PLC0415
+
+        n_rows, n_tasks = len(agents), self._values.shape[0]
+        task = np.full(n_rows, -1, dtype=np.int64)
+        gain = np.zeros(n_rows)
+        position = np.zeros(n_rows, dtype=np.int64)
+        index = np.asarray(agents, dtype=np.int64)
+        compatible = self._compatible
+        check = compatible is not None
+        if compatible is None:
+            compatible = np.ones((1, 1), dtype=bool)
+        longest = max(len(path) for path in paths)
+
+        def choose(part: list[int]) -> None:
+            """The choice of rows ``part``, written into their slots."""
+            lengths = np.array([len(paths[a]) for a in part], dtype=np.int64)
+            width = max(1, int(lengths.max()))
+            path_idx = np.zeros((len(part), width), dtype=np.int64)
+            starts = np.zeros((len(part), width))
+            for n, a in enumerate(part):
+                planned = self._planned[agents[a]]
+                path_idx[n, : lengths[n]] = paths[a]
+                starts[n, : lengths[n]] = [planned[t] for t in paths[a]]
+            who = index[part]
+            speeds = self.world.agent_speeds_mps[who].astype(np.float64)
+            exponent, begin, feasible, columns, column_start, stop_start = (
+                window_kernel.window_exponents(
+                    who, path_idx, lengths, starts, speeds, self._available_s,
+                    self._durations, self._agent_task_m, self._task_task_m, self._open,
+                    self._close, self._values, self._discount, bids, compatible, check,
+                )
+            )  # fmt: skip
+            chosen, bid, at, start = window_kernel.window_choice(
+                np.exp(exponent), begin, feasible, columns, column_start, stop_start,
+                lengths, self._values, who, bids, winners, NO_WINNER,
+            )  # fmt: skip
+            task[part], gain[part], position[part] = chosen, bid, at
+            for n in np.flatnonzero(chosen >= 0).tolist():
+                self._last_start[who[n], chosen[n]] = start[n]
+
+        count = threads.threads_for(n_rows * n_tasks)
+        rows = list(range(n_rows))
+        chunk = max(1, min(GRID_CELLS // ((longest + 1) * n_tasks), -(-n_rows // count)))
+        threads.map_parts(choose, [rows[s : s + chunk] for s in range(0, n_rows, chunk)], count)
+        return task, gain, position
 
     def marginal_gains(self, agent: int, path: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
         """Bid of ``agent`` on every task given its path, and where it would go.

@@ -1,8 +1,9 @@
 """Bundles built for many agents at once are bit for bit the one-by-one ones.
 
 `TimeDiscountedReward.best_additions` computes several agents' gains (only those that
-can beat their views) and their next task; `build_bundles` builds the team's dirty
-agents side by side with it. Both must give exactly the values (not merely close ones)
+can beat their views) and their next task, `TimeWindowReward.best_additions` their
+windowed bids and the start of the task taken; `build_bundles` builds the team's dirty
+agents side by side with either. Both must give exactly the values (not merely close ones)
 of `marginal_gains` and `build_bundle`, since every run's results depend on them.
 """
 
@@ -16,6 +17,7 @@ import pytest
 from edcbba.core.bundle import build_bundle, build_bundles
 from edcbba.core.score import TimeDiscountedReward
 from edcbba.core.state import NO_WINNER, TeamState
+from edcbba.core.window_score import TimeWindowReward
 from tests.conftest import make_world
 
 
@@ -137,4 +139,102 @@ def test_bundles_built_together_equal_bundles_built_one_by_one(
     np.testing.assert_array_equal(together.winners, apart.winners)
     for a, b in zip(together.agents, apart.agents, strict=True):
         assert a.bundle == b.bundle and a.path == b.path
+    assert any(len(together.agents[i].bundle) > 1 for i in dirty)
+
+
+def _windowed(rng, n_agents, n_tasks, twins):
+    """`_world` (varied) with windows: some tight, so that many insertions are infeasible,
+    and some opening late, so that several insertions start a task at its opening."""
+    world = _world(rng, n_agents, n_tasks, varied=True, twins=twins)
+    opens = rng.choice([0.0, 10.0, 30.0, 100.0], n_tasks)
+    closes = opens + rng.choice([5.0, 40.0, 1.0e4], n_tasks)
+    windows = np.column_stack([opens, closes])
+    # Half the tasks take no time: twins then start together at a late opening, before
+    # or after each other at equal bids, and the first position must win.
+    durations = rng.choice([0.0, 3.0], n_tasks)
+    if twins:
+        windows[1::2] = windows[: n_tasks // 2 * 2 : 2]
+        durations[1::2] = durations[: n_tasks // 2 * 2 : 2]
+    return dataclasses.replace(world, task_windows_s=windows, task_durations_s=durations)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_windowed_task_taken_next_is_build_bundles_choice_from_every_bid(seed):
+    """`TimeWindowReward.best_additions` against `build_bundle`'s rule on every task's
+    `marginal_gains`, on paths with planned starts; the chosen task's start is kept."""
+    rng = np.random.default_rng(300 + seed)
+    n_agents, n_tasks = 9, 40
+    world = _windowed(rng, n_agents, n_tasks, twins=seed % 2 == 1)
+    score = TimeWindowReward(world)
+    bids, winners = _views(rng, score, n_agents, n_tasks)
+    bids[0] = 1e9  # nothing beats this view
+    agents = list(range(n_agents))
+    paths = [[int(t) for t in rng.permutation(n_tasks)[: rng.integers(0, 6)]] for _ in agents]
+    for i, path in zip(agents, paths, strict=True):
+        starts = np.cumsum(rng.uniform(0.0, 60.0, len(path)))
+        score._planned[i] = dict(zip(path, starts.tolist(), strict=True))
+    tasks, gains, positions = score.best_additions(agents, paths, bids, winners)
+    kept = score._last_start.copy()
+    for i, path in zip(agents, paths, strict=True):
+        g, where = score.marginal_gains(i, path)
+        y, z = bids[i], winners[i]
+        beats = (g > y) | ((g == y) & (z != NO_WINNER) & (i < z))
+        beats[path] = False
+        j = int(np.argmax(np.where(beats, g, -np.inf)))
+        if beats[j] and g[j] > 0.0:
+            assert (tasks[i], gains[i], positions[i]) == (j, g[j], where[j])
+            assert kept[i, j] == score._last_start[i, j]
+        else:
+            assert tasks[i] == -1
+    assert (tasks >= 0).any() and (tasks == -1).any()
+
+
+@pytest.mark.parametrize("threads", [1, 3])
+@pytest.mark.parametrize("seed", range(6))
+def test_windowed_bundles_built_together_equal_bundles_built_one_by_one(seed, threads, monkeypatch):
+    """Two builds with a release in between, so that the second starts from paths with
+    planned starts; ties as in the default score's test. Bundles, views and every
+    planned start are equal."""
+    from edcbba.core import threads as core_threads
+
+    monkeypatch.setattr(core_threads, "THREADED_CELLS", 1 if threads > 1 else 1 << 60)
+    monkeypatch.setattr(core_threads, "usable_cores", lambda: threads)
+    n_agents, n_tasks, k = 30, 120, 5
+    world = _windowed(np.random.default_rng(400 + seed), n_agents, n_tasks, seed % 2 == 1)
+    own = TimeWindowReward(world)
+
+    def team_with_views():
+        team = TeamState.initial(n_agents, n_tasks)
+        r = np.random.default_rng(seed)
+        team.winners[:] = r.integers(-1, n_agents, size=(n_agents, n_tasks))
+        team.winning_bids[:] = np.where(team.winners == NO_WINNER, 0.0,
+                                        r.choice([10.0, 40.0, 80.0], (n_agents, n_tasks)))  # fmt: skip
+        for i in range(n_agents):
+            tied = r.uniform(size=n_tasks) < 0.3
+            team.winning_bids[i, tied] = own.marginal_gains(i, [])[0][tied]
+            team.winners[i, tied] = r.integers(0, n_agents, size=int(tied.sum()))
+        return team
+
+    def release(team):
+        """Each agent loses the second half of its bundle, as when outbid."""
+        for state in team.agents:
+            for task in state.bundle[len(state.bundle) // 2 :]:
+                state.path.remove(task)
+                state.winning_bids[task], state.winners[task] = 0.0, NO_WINNER
+            del state.bundle[len(state.bundle) // 2 :]
+
+    together, apart = team_with_views(), team_with_views()
+    score_together, score_apart = TimeWindowReward(world), TimeWindowReward(world)
+    dirty = [i for i in range(n_agents) if i % 3 != 2]
+    for _ in range(2):
+        build_bundles(together, dirty, score_together, k)
+        for i in dirty:
+            build_bundle(apart.agents[i], score_apart, k)
+        np.testing.assert_array_equal(together.winning_bids, apart.winning_bids)
+        np.testing.assert_array_equal(together.winners, apart.winners)
+        for a, b in zip(together.agents, apart.agents, strict=True):
+            assert a.bundle == b.bundle and a.path == b.path
+        assert score_together._planned == score_apart._planned
+        release(together)
+        release(apart)
     assert any(len(together.agents[i].bundle) > 1 for i in dirty)
