@@ -171,6 +171,37 @@ def stack_states(
     return out  # type: ignore[return-value]
 
 
+def snapshot_rows(
+    messages: Sequence[StateMessage],
+) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+    """(y, z, s) arrays that hold every message's row, and the row of each message.
+
+    Messages of one snapshot read it as it is. Messages of several are set one above
+    the other where that copies fewer rows than there are messages, and otherwise have
+    their rows gathered (`stack_states`): either way no more is copied than the
+    snapshots the messages keep alive.
+    """
+    index: dict[int, int] = {}
+    snapshots = []
+    groups = np.empty(len(messages), dtype=np.int64)
+    senders = np.empty(len(messages), dtype=np.int64)
+    for n, message in enumerate(messages):
+        snapshot = message.snapshot
+        group = index.get(id(snapshot))
+        if group is None:
+            group = index[id(snapshot)] = len(snapshots)
+            snapshots.append(snapshot)
+        groups[n] = group
+        senders[n] = message.sender
+    if len(snapshots) == 1:
+        return snapshots[0], senders
+    n_agents = snapshots[0][0].shape[0]
+    if len(snapshots) * n_agents <= len(messages):
+        arrays = tuple(np.concatenate(parts) for parts in zip(*snapshots, strict=True))
+        return arrays, groups * n_agents + senders  # type: ignore[return-value]
+    return stack_states(messages), np.arange(len(messages))
+
+
 @dataclass(frozen=True, slots=True)
 class AsyncState:
     """A full state message in async mode: (y, z, t) of the sender when it sent."""

@@ -24,9 +24,16 @@ import numpy as np
 
 from edcbba.core.bundle import build_bundle, build_bundles, release_outbid
 from edcbba.core.consensus import apply_messages_batch
+from edcbba.core.consensus_kernel import apply_pairs, equal_rows
 from edcbba.core.convergence import team_converged
 from edcbba.core.state import TeamState
-from edcbba.messages import DigestMessage, StateMessage, stack_states, state_digest
+from edcbba.messages import (
+    DigestMessage,
+    StateMessage,
+    snapshot_rows,
+    stack_states,
+    state_digest,
+)
 from edcbba.outcome import AgentClock, RoundLog, RunContext, RunLog, Sent, Termination
 from edcbba.protocols import Observation, Send
 from edcbba.protocols.features import NoEvidence, NoPruning, SyncFeatures
@@ -184,7 +191,6 @@ def _consensus_phase(
         nothing: list[Sequence[Delivery]] = [()] * n_agents
         stale = np.zeros(n_agents, dtype=bool)
         return _Heard(stale, heard_digests, None, dirty, nothing, nothing)
-    bids_before, winners_before = team.winning_bids.copy(), team.winners.copy()
     arrived = [radio.take_arrived() for radio in ctx.radios]
     if absent is not None:
         arrived = [[] if absent[i] else a for i, a in enumerate(arrived)]
@@ -193,17 +199,45 @@ def _consensus_phase(
     features.pruning.heard(arrived)
     stale = features.evidence.stale(full, n_agents, features.break_ties)
     if ctx.clock is None:
-        apply_arrived(team, full, causes, features.break_ties)
+        moved = apply_compiled(team, full, causes, features.break_ties)
     else:
         # One agent at a time, each timed: the same result as the batch (each agent
         # reads and writes only its own rows).
+        bids_before, winners_before = team.winning_bids.copy(), team.winners.copy()
         spent = ctx.clock.spent_s
         for i, messages in enumerate(full):
             if messages:
                 started = perf_counter()
                 apply_arrived(team, [messages], causes, features.break_ties)
                 spent[i] += perf_counter() - started
-    return _Heard(stale, digests, causes, _moved(team, bids_before, winners_before), full, arrived)
+        moved = _moved(team, bids_before, winners_before)
+    return _Heard(stale, digests, causes, moved, full, arrived)
+
+
+def apply_compiled(
+    team: TeamState,
+    arrived: Sequence[Sequence[Delivery]],
+    causes: list[list[Delivery]] | None = None,
+    break_ties: bool = False,
+) -> np.ndarray:
+    """`apply_arrived` in one compiled loop (`consensus_kernel.apply_pairs`), the same result.
+
+    Returns:
+        Per agent: do its winning bids or winners differ from before?
+    """
+    deliveries = [d for got in arrived for d in got]
+    if not deliveries:
+        return np.zeros(len(team.agents), dtype=bool)
+    count = len(deliveries)
+    receivers = np.fromiter((d.receiver for d in deliveries), dtype=np.int64, count=count)
+    senders = np.fromiter((d.sender for d in deliveries), dtype=np.int64, count=count)
+    received_s = np.fromiter((d.arrival_s for d in deliveries), dtype=np.float64, count=count)
+    arrays, rows = snapshot_rows([d.payload for d in deliveries])
+    moved, touched = apply_pairs(team, receivers, senders, rows, received_s, arrays, break_ties)
+    if causes is not None:
+        for n in np.flatnonzero(touched).tolist():
+            causes[deliveries[n].receiver].append(deliveries[n])
+    return moved
 
 
 def build_timed(ctx: RunContext, agents: Sequence[int]) -> None:
@@ -253,15 +287,11 @@ def _digest_checks(team: TeamState, heard: _Heard, overhears: bool):
     return mismatch, matched, consistent
 
 
-#: Cells compared at once by `_carrying_own_state` (bounds its temporaries).
-_COMPARE_CELLS = 1 << 20
-
-
 def _carrying_own_state(team: TeamState, full: list[list[Delivery]]) -> dict[int, set[int]]:
     """Per receiver, the senders of its full messages whose (y, z) row equals its own.
 
     Every delivery's sender row (in the snapshot it carries) against the receiver's
-    current row, all the deliveries of one snapshot in one comparison, in chunks.
+    current row, in one compiled loop that stops at the first entry that differs.
     """
     deliveries = [d for got in full for d in got]
     if not deliveries:
@@ -269,26 +299,8 @@ def _carrying_own_state(team: TeamState, full: list[list[Delivery]]) -> dict[int
     count = len(deliveries)
     receivers = np.fromiter((d.receiver for d in deliveries), dtype=np.int64, count=count)
     senders = np.fromiter((d.sender for d in deliveries), dtype=np.int64, count=count)
-    # Snapshots by the identity of their y array (each keeps its arrays alive).
-    snapshots: dict[int, tuple] = {}
-    keys = []
-    for d in deliveries:
-        snapshot = d.payload.snapshot
-        keys.append(id(snapshot[0]))
-        snapshots.setdefault(keys[-1], snapshot)
-    bids, winners = team.winning_bids, team.winners
-    chunk = max(1, _COMPARE_CELLS // max(1, bids.shape[1]))
-    equal = np.zeros(count, dtype=bool)
-    for key, snapshot in snapshots.items():
-        snap_bids, snap_winners = snapshot[0], snapshot[1]
-        index = (np.flatnonzero(np.asarray(keys) == key) if len(snapshots) > 1
-                 else np.arange(count))  # fmt: skip
-        for start in range(0, index.size, chunk):
-            part = index[start : start + chunk]
-            r, k = receivers[part], senders[part]
-            equal[part] = np.all(snap_winners[k] == winners[r], axis=1) & np.all(
-                snap_bids[k] == bids[r], axis=1
-            )
+    (bids_k, winners_k, _), rows = snapshot_rows([d.payload for d in deliveries])
+    equal = equal_rows(bids_k, winners_k, rows, team.winning_bids, team.winners, receivers)
     carrying: dict[int, set[int]] = {}
     for n in np.flatnonzero(equal).tolist():
         carrying.setdefault(int(receivers[n]), set()).add(int(senders[n]))

@@ -8,8 +8,9 @@ and its receiver's view differ are looked at, and nothing is gathered or copied:
 round's many small messages numpy's fixed cost per call would dominate
 (`benchmarks/README.md`). The pairs are taken by block of senders, each receiver's in
 their order, so that the rows a block reads stay in the cache. Compiled by numba on
-first use, cached next to this file. Table 1 as written: the tie-break
-(`tie_updates`) stays with the numpy path.
+first use, cached next to this file. The whole broadcasts' path (`apply_round`) takes
+Table 1 as written; the deliveries' path (`apply_pairs`) and `would_change_rows` also
+break ties as `edcbba.core.consensus.tie_updates` does, where asked.
 """
 
 from __future__ import annotations
@@ -21,7 +22,14 @@ from edcbba.core import threads
 from edcbba.core.consensus import _TABLE, NOBODY, OTHER, RECEIVER, RESET, SENDER, UPDATE
 from edcbba.core.state import NO_WINNER
 
-__all__ = ["BLOCK_SENDERS", "apply_round", "longest_hops"]
+__all__ = [
+    "BLOCK_SENDERS",
+    "apply_pairs",
+    "apply_round",
+    "equal_rows",
+    "longest_hops",
+    "would_change_rows",
+]
 
 BLOCK_SENDERS = 32
 """Senders whose messages a round's loop takes together (their rows held in the cache).
@@ -45,10 +53,44 @@ def _who(z, i, k, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls):
 
 
 @numba.njit(cache=True, nogil=True)
+def _action(i, k, zk, zi, yk, yi, sk_zk, si_zk, sk_zi, si_zi, break_ties, table, no_winner,
+            sender_cls, receiver_cls, nobody_cls, other_cls, update):  # fmt: skip
+    """Table 1 on one entry where the views differ, and `consensus.tie_updates` if asked."""
+    ck = _who(zk, i, k, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls)
+    ci = _who(zi, i, k, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls)
+    outbid = (yk > yi) or (yk == yi and zk < zi)
+    index = ck * 4 + ci
+    index = index * 2 + (1 if zk == zi else 0)
+    index = index * 2 + (1 if sk_zk > si_zk else 0)
+    index = index * 2 + (1 if sk_zi > si_zi else 0)
+    index = index * 2 + (1 if outbid else 0)
+    index = index * 2 + (1 if si_zk > sk_zk else 0)
+    action = table[index]
+    if break_ties and ci == other_cls:
+        if ck == sender_cls:
+            tie = sk_zi == si_zi
+        else:
+            tie = (
+                ck == other_cls
+                and zk != zi
+                and sk_zk >= si_zk
+                and sk_zi >= si_zi
+                and (sk_zk > si_zk or sk_zi > si_zi)
+            )
+        if tie:
+            action = update
+    return action
+
+
+@numba.njit(cache=True, nogil=True)
 def _apply_one(bids, winners, stamps, i, k, row, bids_k, winners_k, stamps_k, received_s, same,
-               table, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update,
-               reset):  # fmt: skip
-    """Sender ``k``'s message (``row`` of the snapshots) to receiver ``i``: table, stamps."""
+               break_ties, table, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls,
+               update, reset):  # fmt: skip
+    """Sender ``k``'s message (``row`` of the snapshots) to receiver ``i``: table, stamps.
+
+    True if the table updated or reset an entry (as `consensus.apply_messages_batch`
+    counts a receiver it touched).
+    """
     n_tasks = bids.shape[1]
     n_agents = stamps.shape[1]
     moved = False
@@ -60,22 +102,12 @@ def _apply_one(bids, winners, stamps, i, k, row, bids_k, winners_k, stamps_k, re
             yi = bids[i, j]
             if zk == zi and yk == yi:
                 continue
-            ck = _who(zk, i, k, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls)
-            ci = _who(zi, i, k, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls)
             zk_at = 0 if zk == no_winner else zk
             zi_at = 0 if zi == no_winner else zi
-            sk_zk = stamps_k[row, zk_at]
-            si_zk = stamps[i, zk_at]
-            sk_zi = stamps_k[row, zi_at]
-            si_zi = stamps[i, zi_at]
-            outbid = (yk > yi) or (yk == yi and zk < zi)
-            index = ck * 4 + ci
-            index = index * 2 + (1 if zk == zi else 0)
-            index = index * 2 + (1 if sk_zk > si_zk else 0)
-            index = index * 2 + (1 if sk_zi > si_zi else 0)
-            index = index * 2 + (1 if outbid else 0)
-            index = index * 2 + (1 if si_zk > sk_zk else 0)
-            action = table[index]
+            action = _action(i, k, zk, zi, yk, yi, stamps_k[row, zk_at], stamps[i, zk_at],
+                             stamps_k[row, zi_at], stamps[i, zi_at], break_ties, table,
+                             no_winner, sender_cls, receiver_cls, nobody_cls, other_cls,
+                             update)  # fmt: skip
             if action == update:
                 bids[i, j] = yk
                 winners[i, j] = zk
@@ -144,10 +176,11 @@ def _blocked_order(receivers, senders, n_agents, block):
 def _round_kernel(bids, winners, stamps, receivers, senders, rows, received_s, digests,
                   sender_hash, bids_k, winners_k, stamps_k, bundle, bundle_len, path, path_len,
                   table, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update,
-                  reset, before_bids, before_winners, block):  # fmt: skip
+                  reset, before_bids, before_winners, block, break_ties):  # fmt: skip
     n_agents = bids.shape[0]
     changed = np.zeros(n_agents, dtype=np.bool_)
     released = np.zeros(n_agents, dtype=np.bool_)
+    touched = np.zeros(receivers.shape[0], dtype=np.bool_)
     # Row ``slot[i]`` of the ``before_`` buffers: receiver i's (y, z) before the round.
     slot = np.full(n_agents, -1, dtype=np.int64)
     used = 0
@@ -164,9 +197,10 @@ def _round_kernel(bids, winners, stamps, receivers, senders, rows, received_s, d
             before_winners[used] = winners[i]
             used += 1
         if _apply_one(bids, winners, stamps, i, senders[p], rows[p], bids_k, winners_k, stamps_k,
-                      received_s[p], same, table, no_winner, sender_cls, receiver_cls,
-                      nobody_cls, other_cls, update, reset):  # fmt: skip
+                      received_s[p], same, break_ties, table, no_winner, sender_cls,
+                      receiver_cls, nobody_cls, other_cls, update, reset):  # fmt: skip
             changed[i] = True
+            touched[p] = True
             if _release(bids, winners, i, bundle, bundle_len, path, path_len, no_winner):
                 released[i] = True
     # Moved: a row that differs from what it was before the round (changed and changed
@@ -179,7 +213,7 @@ def _round_kernel(bids, winners, stamps, receivers, senders, rows, received_s, d
                 if bids[i, j] != before_bids[r, j] or winners[i, j] != before_winners[r, j]:
                     moved[i] = True
                     break
-    return released, moved
+    return released, moved, touched
 
 
 @numba.njit(cache=True, nogil=True)
@@ -240,6 +274,40 @@ def apply_round(
     Returns:
         Per agent: do its winning bids or winners differ from before the round?
     """
+    n_agents = len(team.agents)
+    if len(snapshots) == 1:
+        (bids_k, winners_k, stamps_k), rows = snapshots[0], senders
+    else:  # messages of earlier rounds too: their snapshots one above the other
+        stacked = (np.concatenate(arrays) for arrays in zip(*snapshots, strict=True))
+        bids_k, winners_k, stamps_k = stacked
+        rows = groups * n_agents + senders
+    moved, _ = _apply_pairs(team, receivers, senders, rows, received_s, digests, sender_hash,
+                            (bids_k, winners_k, stamps_k), False)  # fmt: skip
+    return moved
+
+
+def apply_pairs(team, receivers, senders, rows, received_s, arrays, break_ties):
+    """`edcbba.sync.apply_arrived` in one loop: each receiver's messages in their order.
+
+    Pair b is row ``rows[b]`` of ``arrays`` (y, z, s stacked: `edcbba.messages.
+    snapshot_rows`), sent by ``senders[b]``, received by ``receivers[b]`` at
+    ``received_s[b]``; a receiver's pairs are in the order it applies them. Table 1,
+    with `edcbba.core.consensus.tie_updates` if ``break_ties``, the timestamps, and the
+    releases, bit for bit the numpy path's (no row is skipped by hash).
+
+    Returns:
+        Per agent: do its winning bids or winners differ from before? And per pair: did
+        the table update or reset an entry of its receiver (`apply_arrived`'s causes)?
+    """
+    digests = np.zeros((len(team.agents), 2), dtype=np.uint64)
+    never = np.ones((receivers.shape[0], 2), dtype=np.uint64)  # no hash is equal
+    return _apply_pairs(team, receivers, senders, rows, received_s, digests, never, arrays,
+                        break_ties)  # fmt: skip
+
+
+def _apply_pairs(team, receivers, senders, rows, received_s, digests, sender_hash, arrays,
+                 break_ties):  # fmt: skip
+    """`_round_kernel` on the team, its bundles and paths as arrays, over the cores."""
     agents = team.agents
     n_agents = len(agents)
     width = max(1, max(len(state.bundle) for state in agents), max(len(s.path) for s in agents))
@@ -252,12 +320,7 @@ def apply_round(
         bundle[n, : bundle_len[n]] = state.bundle
         path_len[n] = len(state.path)
         path[n, : path_len[n]] = state.path
-    if len(snapshots) == 1:
-        (bids_k, winners_k, stamps_k), rows = snapshots[0], senders
-    else:  # messages of earlier rounds too: their snapshots one above the other
-        stacked = (np.concatenate(arrays) for arrays in zip(*snapshots, strict=True))
-        bids_k, winners_k, stamps_k = stacked
-        rows = groups * n_agents + senders
+    bids_k, winners_k, stamps_k = arrays
     n_tasks = team.winning_bids.shape[1]
 
     def run(pairs):
@@ -273,20 +336,74 @@ def apply_round(
             team.winning_bids, team.winners, team.timestamps, r, s, w, t, digests, h,
             bids_k, winners_k, stamps_k, bundle, bundle_len, path, path_len, _TABLE,
             NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER, UPDATE, RESET, before_bids,
-            before_winners, BLOCK_SENDERS,
+            before_winners, BLOCK_SENDERS, break_ties,
         )  # fmt: skip
 
     count = threads.threads_for(receivers.size * n_tasks)
     if count == 1:
-        released, moved = run(None)
+        released, moved, touched = run(None)
     else:
-        results = threads.map_parts(run, _receiver_parts(receivers, n_agents, count), count)
+        parts = _receiver_parts(receivers, n_agents, count)
+        results = threads.map_parts(run, parts, count)
         released = np.logical_or.reduce([part[0] for part in results])
         moved = np.logical_or.reduce([part[1] for part in results])
+        touched = np.zeros(receivers.shape[0], dtype=bool)
+        for pairs, part in zip(parts, results, strict=True):
+            touched[pairs] = part[2]
     for n in np.flatnonzero(released).tolist():
         agents[n].bundle[:] = bundle[n, : bundle_len[n]].tolist()
         agents[n].path[:] = path[n, : path_len[n]].tolist()
-    return moved
+    return moved, touched
+
+
+@numba.njit(cache=True, nogil=True)
+def _would_change(receivers, senders, bids_a, winners_a, stamps_a, rows_a, bids_b, winners_b,
+                  stamps_b, rows_b, break_ties, table, no_winner, sender_cls, receiver_cls,
+                  nobody_cls, other_cls, update, reset):  # fmt: skip
+    out = np.zeros(receivers.shape[0], dtype=np.bool_)
+    for p in range(receivers.shape[0]):
+        i, k, a, b = receivers[p], senders[p], rows_a[p], rows_b[p]
+        for j in range(bids_a.shape[1]):
+            zi, zk = winners_a[a, j], winners_b[b, j]
+            yi, yk = bids_a[a, j], bids_b[b, j]
+            if zk == zi and yk == yi:
+                continue
+            zk_at = 0 if zk == no_winner else zk
+            zi_at = 0 if zi == no_winner else zi
+            action = _action(i, k, zk, zi, yk, yi, stamps_b[b, zk_at], stamps_a[a, zk_at],
+                             stamps_b[b, zi_at], stamps_a[a, zi_at], break_ties, table,
+                             no_winner, sender_cls, receiver_cls, nobody_cls, other_cls,
+                             update)  # fmt: skip
+            # A reset of an entry that is already empty changes nothing.
+            if action == update or (action == reset and (zi != no_winner or yi != 0.0)):
+                out[p] = True
+                break
+    return out
+
+
+def would_change_rows(receivers, senders, view, view_rows, message, message_rows, break_ties):
+    """`edcbba.core.consensus.would_change` on stacked rows, one compiled loop.
+
+    Pair b: would ``receivers[b]``, holding row ``view_rows[b]`` of ``view`` (y, z, s),
+    change its winners or bids on the message of ``senders[b]``, row
+    ``message_rows[b]`` of ``message``? It stops at the first entry that would.
+    """
+    return _would_change(receivers, senders, *view, view_rows, *message, message_rows,
+                         break_ties, _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER,
+                         UPDATE, RESET)  # fmt: skip
+
+
+@numba.njit(cache=True, nogil=True)
+def equal_rows(bids_a, winners_a, rows_a, bids_b, winners_b, rows_b):
+    """Per pair b: is row ``rows_a[b]`` of (y, z) ``a`` equal to row ``rows_b[b]`` of ``b``?"""
+    out = np.ones(rows_a.shape[0], dtype=np.bool_)
+    for p in range(rows_a.shape[0]):
+        a, b = rows_a[p], rows_b[p]
+        for j in range(bids_a.shape[1]):
+            if winners_a[a, j] != winners_b[b, j] or bids_a[a, j] != bids_b[b, j]:
+                out[p] = False
+                break
+    return out
 
 
 def _receiver_parts(receivers: np.ndarray, n_agents: int, parts: int) -> list[np.ndarray]:

@@ -5,7 +5,7 @@ which protocol runs:
 
 - Stale evidence: remember what each agent last broadcast and, when a neighbour's
   message arrives, tell whether that neighbour evidently missed it (the information
-  would still change its view). `SentHistory` and `stale_receivers` in sync mode,
+  would still change its view). `SentHistory` in sync mode,
   `AsyncEvidence` per agent in async mode.
 - Relay pruning (sync mode): track whom each agent has heard, carry that neighbour set
   in each full message, and flag an agent whose change only relays what every
@@ -24,9 +24,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from edcbba.core.acbba import CONFIRM, RESET, UPDATE, acbba_decide
-from edcbba.core.consensus import would_change
 from edcbba.core.state import TeamState
-from edcbba.messages import AsyncState, StateMessage, stack_states
+from edcbba.messages import AsyncState, StateMessage, snapshot_rows
 
 __all__ = [
     "AsyncEvidence",
@@ -57,59 +56,68 @@ class NoEvidence:
 
 @dataclass
 class SentHistory(NoEvidence):
-    """Each agent's last two full broadcasts, to test what a neighbour had received."""
+    """Each agent's last two full broadcasts, to test what a neighbour had received.
+
+    Kept as rows (``rows``: (y, z, s), the row of agent i's slot n at n N_a + i;
+    ``newest`` the slot of its last, ``sent_in`` each slot's round), so that the test
+    reads them where they are.
+    """
 
     n_agents: int
-    last: list[StateMessage | None] = field(init=False)
-    previous: list[StateMessage | None] = field(init=False)
+    rows: tuple[np.ndarray, np.ndarray, np.ndarray] | None = field(init=False, default=None)
+    newest: np.ndarray = field(init=False)
+    sent_in: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
-        self.last = [None] * self.n_agents
-        self.previous = [None] * self.n_agents
+        self.newest = np.zeros(self.n_agents, dtype=np.int64)
+        # The round of each slot's broadcast (none yet: never before any round).
+        self.sent_in = np.full((2, self.n_agents), np.iinfo(np.int64).max, dtype=np.int64)
 
     def sent(self, message: StateMessage) -> None:
         """An agent broadcast ``message``."""
-        self.previous[message.sender] = self.last[message.sender]
-        self.last[message.sender] = message
-
-    def before(self, agent: int, round_index: int) -> StateMessage | None:
-        """The agent's last full broadcast made in a round before ``round_index``."""
-        for message in (self.last[agent], self.previous[agent]):
-            if message is not None and message.round_index < round_index:
-                return message
-        return None
+        agent = message.sender
+        arrays = message.arrays()
+        if self.rows is None:
+            self.rows = tuple(np.zeros((2 * self.n_agents, a.shape[0]), a.dtype) for a in arrays)
+        slot = 1 - self.newest[agent]
+        self.newest[agent] = slot
+        self.sent_in[slot, agent] = message.round_index
+        for kept, row in zip(self.rows, arrays, strict=True):
+            kept[slot * self.n_agents + agent] = row
 
     def stale(self, full: Sequence[Sequence], n_agents: int, break_ties: bool) -> np.ndarray:
         """Per agent: did a full message it received show the sender missed its last one?
 
         The sender built its message after applying what reached it in earlier rounds;
         if the receiver's last broadcast from before then would still change the
-        sender's view, that broadcast did not reach it.
+        sender's view, that broadcast did not reach it. Every delivery in one compiled
+        loop (`edcbba.core.consensus_kernel.would_change_rows`).
         """
-        stale = np.zeros(n_agents, dtype=bool)
-        # One receiver's q-th message at a time, as consensus applies them: the arrays
-        # stay the size of one message per agent, however many arrived.
-        depth = max((len(d) for d in full), default=0)
-        for q in range(depth):
-            batch = [d[q] for d in full if len(d) > q]
-            stale[self._stale_receivers(batch, break_ties)] = True
-        return stale
+        # Imported here: numba's import is heavy, and a run that reads no evidence skips it.
+        from edcbba.core.consensus_kernel import would_change_rows  # noqa: PLC0415
 
-    def _stale_receivers(self, batch: list, break_ties: bool) -> np.ndarray:
-        pairs = [(d, self.before(d.receiver, d.payload.round_index)) for d in batch]
-        pairs = [(d, mine) for d, mine in pairs if mine is not None]
-        if not pairs:
-            return np.zeros(0, dtype=np.int64)
-        theirs = stack_states([d.payload for d, _ in pairs])
-        ours = stack_states([mine for _, mine in pairs])
-        moved = would_change(
-            np.array([d.sender for d, _ in pairs]),
-            np.array([d.receiver for d, _ in pairs]),
-            *theirs,
-            *ours,
-            break_ties,
-        )
-        return np.array([d.receiver for d, _ in pairs], dtype=np.int64)[moved]
+        stale = np.zeros(n_agents, dtype=bool)
+        deliveries = [d for got in full for d in got]
+        if not deliveries or self.rows is None:
+            return stale
+        count = len(deliveries)
+        receivers = np.fromiter((d.receiver for d in deliveries), dtype=np.int64, count=count)
+        senders = np.fromiter((d.sender for d in deliveries), dtype=np.int64, count=count)
+        made = np.fromiter((d.payload.round_index for d in deliveries), np.int64, count=count)
+        # The receiver's last broadcast from a round before the message's, if any.
+        newest = self.newest[receivers]
+        slot = np.where(self.sent_in[newest, receivers] < made, newest, 1 - newest)
+        has = self.sent_in[slot, receivers] < made
+        if not has.any():
+            return stale
+        pick = np.flatnonzero(has)
+        view, view_rows = snapshot_rows([deliveries[n].payload for n in pick.tolist()])
+        moved = would_change_rows(
+            senders[pick], receivers[pick], view, view_rows, self.rows,
+            slot[pick] * self.n_agents + receivers[pick], break_ties,
+        )  # fmt: skip
+        stale[receivers[pick[moved]]] = True
+        return stale
 
 
 # Relay pruning, sync mode -------------------------------------------------------------

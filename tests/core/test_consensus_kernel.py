@@ -148,3 +148,92 @@ def test_longest_hops_is_the_longest_finite_shortest_path(seed):
     graph = coo_array((np.ones(senders.size), (senders, receivers)), shape=(n, n))
     hops = shortest_path(graph.tocsr(), unweighted=True)
     assert longest_hops(n, senders, receivers) == int(hops[np.isfinite(hops)].max(initial=0))
+
+
+def _deliveries(rng, n_agents, snapshots, arrivals=(5.0, 6.0)):
+    """Each receiver hears most senders, each message from one of ``snapshots``, some
+    senders twice (a late copy), in no particular order."""
+    from edcbba.messages import StateMessage
+    from netsim import Delivery
+
+    arrived = [[] for _ in range(n_agents)]
+    for r in range(n_agents):
+        for k in range(n_agents):
+            for _ in range(int(rng.choice([0, 1, 1, 2]))):
+                if k != r:
+                    mine = snapshots[int(rng.integers(len(snapshots)))]
+                    message = StateMessage(mine, k, int(rng.integers(0, 3)))
+                    arrival = float(rng.choice(arrivals))
+                    arrived[r].append(Delivery(k, r, message, 100, 1.0, arrival))
+        rng.shuffle(arrived[r])
+    return arrived
+
+
+@pytest.mark.parametrize("threads", [1, 3])
+@pytest.mark.parametrize("break_ties", [False, True])
+@pytest.mark.parametrize("n_snapshots", [1, 2, 12])
+@pytest.mark.parametrize("seed", range(8))
+def test_deliveries_in_one_loop_equal_the_numpy_steps(
+    seed, n_snapshots, break_ties, threads, monkeypatch
+):
+    """`apply_compiled` against `apply_arrived`: views, timestamps, bundles, paths, the
+    rows moved and the deliveries that changed each receiver (relay pruning's causes),
+    with and without the tie-break. The messages' snapshots are read as they are (1),
+    set one above the other (2) or gathered row by row (12); with ``threads`` 3 the
+    pairs are split by receiver over 3 threads."""
+    from edcbba.core import threads as core_threads
+    from edcbba.sync import _moved, apply_arrived, apply_compiled
+
+    monkeypatch.setattr(core_threads, "THREADED_CELLS", 1 if threads > 1 else 1 << 60)
+    monkeypatch.setattr(core_threads, "usable_cores", lambda: threads)
+    n_agents, n_tasks, k = 10, 40, 4
+    rng = np.random.default_rng(2000 + seed)
+    snapshots = []
+    for extra in range(n_snapshots):
+        view = _team_with_bundles(seed + 50 + extra, n_agents, n_tasks, k)
+        snapshots.append((view.winning_bids.copy(), view.winners.copy(), view.timestamps.copy()))
+    arrived = _deliveries(rng, n_agents, snapshots)
+    compiled, plain = (_team_with_bundles(seed, n_agents, n_tasks, k) for _ in range(2))
+    before = (plain.winning_bids.copy(), plain.winners.copy())
+    causes_compiled = [[] for _ in range(n_agents)]
+    causes_plain = [[] for _ in range(n_agents)]
+    moved = apply_compiled(compiled, arrived, causes_compiled, break_ties)
+    apply_arrived(plain, arrived, causes_plain, break_ties)
+    np.testing.assert_array_equal(moved, _moved(plain, *before))
+    for name in ("winning_bids", "winners", "timestamps"):
+        np.testing.assert_array_equal(getattr(compiled, name), getattr(plain, name))
+    for a, b in zip(compiled.agents, plain.agents, strict=True):
+        assert a.bundle == b.bundle and a.path == b.path
+    assert causes_compiled == causes_plain
+    assert moved.any() and any(causes_plain)
+
+
+@pytest.mark.parametrize("break_ties", [False, True])
+@pytest.mark.parametrize("seed", range(10))
+def test_would_change_rows_is_would_change(seed, break_ties):
+    """The compiled test on stacked rows against `consensus.would_change` on gathered
+    ones; few values, so that equal stamps (the tie-break's cases) are common."""
+    from edcbba.core.consensus import would_change
+    from edcbba.core.consensus_kernel import would_change_rows
+
+    rng = np.random.default_rng(3000 + seed)
+    n_agents, n_tasks, n_pairs = 8, 30, 200
+    view = _views(rng, n_agents, n_tasks)
+    message = _views(rng, n_agents, n_tasks)
+    # Some message rows equal a view row but in a few entries.
+    for row in range(0, n_agents, 2):
+        message[0][row], message[1][row] = view[0][row].copy(), view[1][row].copy()
+        message[1][row, rng.integers(n_tasks, size=2)] = rng.integers(-1, n_agents, 2)
+    receivers = rng.integers(n_agents, size=n_pairs)
+    senders = rng.integers(n_agents, size=n_pairs)
+    view_rows = rng.integers(n_agents, size=n_pairs)
+    message_rows = rng.integers(n_agents, size=n_pairs)
+    near = rng.uniform(size=n_pairs) < 0.5  # a view against its nearly equal message row
+    view_rows[near] = 2 * rng.integers(n_agents // 2, size=int(near.sum()))
+    message_rows[near] = view_rows[near]
+    got = would_change_rows(receivers, senders, view, view_rows, message, message_rows,
+                            break_ties)  # fmt: skip
+    want = would_change(receivers, senders, *(a[view_rows] for a in view),
+                        *(a[message_rows] for a in message), break_ties)  # fmt: skip
+    np.testing.assert_array_equal(got, want)
+    assert got.any() and not got.all()

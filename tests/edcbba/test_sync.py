@@ -143,26 +143,23 @@ def test_lossy_cbba_still_converges_and_failures_are_real():
             assert r["conflicts"] or r["disagreements"] or r["assigned_tasks"] < r["n_min"]
 
 
-@pytest.mark.parametrize("cells", [None, 80])
-def test_the_senders_carrying_a_receivers_state_are_those_array_equal_finds(monkeypatch, cells):
-    """`_carrying_own_state` (one comparison per snapshot, in chunks) against the
-    per-delivery comparison it replaced, with two snapshots and rows equal and not;
-    ``cells = 80``: two deliveries per chunk."""
-    import edcbba.sync
+@pytest.mark.parametrize("n_snapshots", [1, 2, 8])
+def test_the_senders_carrying_a_receivers_state_are_those_array_equal_finds(n_snapshots):
+    """`_carrying_own_state` (one compiled comparison of every delivery) against the
+    per-delivery comparison, rows equal and not; the messages' snapshots read as they
+    are (1), set one above the other (2) or gathered row by row (8)."""
     from edcbba.core.state import TeamState
     from edcbba.messages import StateMessage
     from edcbba.sync import _carrying_own_state
     from netsim import Delivery
 
-    if cells is not None:
-        monkeypatch.setattr(edcbba.sync, "_COMPARE_CELLS", cells)
     rng = np.random.default_rng(7)
     n_agents, n_tasks = 9, 40
     team = TeamState.initial(n_agents, n_tasks)
     team.winners[:] = rng.integers(-1, 3, size=(n_agents, n_tasks))
     team.winning_bids[:] = rng.choice([0.0, 5.0], size=(n_agents, n_tasks))
     snapshots = []
-    for _ in range(2):
+    for _ in range(n_snapshots):
         bids, winners = team.winning_bids.copy(), team.winners.copy()
         # Some senders' rows equal some receivers' current rows.
         for k in rng.choice(n_agents, 4, replace=False):
@@ -174,7 +171,7 @@ def test_the_senders_carrying_a_receivers_state_are_those_array_equal_finds(monk
     for i in range(n_agents):
         for k in range(n_agents):
             if k != i and rng.uniform() < 0.7:
-                snapshot = snapshots[int(rng.integers(2))]
+                snapshot = snapshots[int(rng.integers(n_snapshots))]
                 full[i].append(Delivery(k, i, StateMessage(snapshot, k, 0), 10, 0.0, 0.1))
     want = {}
     for i, got in enumerate(full):

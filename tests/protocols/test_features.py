@@ -122,3 +122,50 @@ def test_the_do_nothing_features_do_nothing():
     pruning = NoPruning()
     assert pruning.causes(N) is None and pruning.neighbours(0) is None
     assert not pruning.covered(team, changed, last_bids, last_winners, causes).any()
+
+
+def test_stale_evidence_is_the_last_earlier_broadcasts_would_change():
+    """`SentHistory.stale` (its kept rows, one compiled loop) against the rule written
+    out: per delivery, the receiver's last of its two latest broadcasts made before the
+    message's round, and `would_change` on the two rows; over rounds of random sends
+    (some agents silent in a round) and messages of every age."""
+    from edcbba.core.consensus import would_change
+
+    rng = np.random.default_rng(5)
+    n_agents, n_tasks = 6, 12
+
+    def snapshot():
+        winners = rng.integers(-1, n_agents, size=(n_agents, n_tasks))
+        bids = np.where(winners == NO_WINNER, 0.0, rng.choice([1.0, 2.0], (n_agents, n_tasks)))
+        return bids, winners, rng.choice([0.0, 1.0, 2.0], (n_agents, n_agents))
+
+    for break_ties in (False, True):
+        history = SentHistory(n_agents)
+        kept: list[list[StateMessage]] = [[] for _ in range(n_agents)]
+        flagged = 0
+        for round_index in range(8):
+            views = snapshot()
+            full = [[] for _ in range(n_agents)]
+            for r in range(n_agents):
+                for k in range(n_agents):
+                    if k != r and rng.uniform() < 0.5:
+                        made = int(rng.integers(0, round_index + 2))
+                        message = StateMessage(views, k, made)
+                        full[r].append(Delivery(k, r, message, 100, 0.0, 0.1))
+            want = np.zeros(n_agents, dtype=bool)
+            for r, got in enumerate(full):
+                for d in got:
+                    mine = next((m for m in kept[r][-1:-3:-1]
+                                 if m.round_index < d.payload.round_index), None)  # fmt: skip
+                    if mine is not None:
+                        theirs = [a[None] for a in d.payload.arrays()]
+                        ours = [a[None] for a in mine.arrays()]
+                        want[r] |= would_change(np.array([d.sender]), np.array([r]), *theirs,
+                                                *ours, break_ties)[0]  # fmt: skip
+            np.testing.assert_array_equal(history.stale(full, n_agents, break_ties), want)
+            flagged += int(want.sum())
+            for agent in rng.permutation(n_agents)[: rng.integers(0, n_agents + 1)]:
+                sent = StateMessage(snapshot(), int(agent), round_index)
+                history.sent(sent)
+                kept[int(agent)].append(sent)
+        assert flagged
