@@ -181,25 +181,60 @@ def snapshot_rows(
     their rows gathered (`stack_states`): either way no more is copied than the
     snapshots the messages keep alive.
     """
-    index: dict[int, int] = {}
-    snapshots = []
-    groups = np.empty(len(messages), dtype=np.int64)
-    senders = np.empty(len(messages), dtype=np.int64)
-    for n, message in enumerate(messages):
-        snapshot = message.snapshot
-        group = index.get(id(snapshot))
-        if group is None:
-            group = index[id(snapshot)] = len(snapshots)
-            snapshots.append(snapshot)
-        groups[n] = group
-        senders[n] = message.sender
-    if len(snapshots) == 1:
-        return snapshots[0], senders
-    n_agents = snapshots[0][0].shape[0]
-    if len(snapshots) * n_agents <= len(messages):
+    count = len(messages)
+    senders = np.fromiter((m.sender for m in messages), dtype=np.int64, count=count)
+    first = messages[0].snapshot
+    if all(m.snapshot is first for m in messages):
+        return first, senders
+    keys = np.fromiter((id(m.snapshot) for m in messages), dtype=np.int64, count=count)
+    _, where, groups = np.unique(keys, return_index=True, return_inverse=True)
+    snapshots = [messages[n].snapshot for n in where.tolist()]
+    n_agents = first[0].shape[0]
+    if len(snapshots) * n_agents <= count:
         arrays = tuple(np.concatenate(parts) for parts in zip(*snapshots, strict=True))
-        return arrays, groups * n_agents + senders  # type: ignore[return-value]
-    return stack_states(messages), np.arange(len(messages))
+        return arrays, groups.reshape(-1) * n_agents + senders  # type: ignore[return-value]
+    return stack_states(messages), np.arange(count)
+
+
+@dataclass(frozen=True)
+class DeliveredStates:
+    """A round's full messages as arrays, one entry per delivery, for the compiled loops.
+
+    Attributes:
+        deliveries: the deliveries, receiver by receiver, each receiver's in order.
+        receivers, senders: (B,) who received and who sent each one.
+        received_s: (B,) arrival times.
+        made_in: (B,) the round each message was built in.
+        arrays: (y, z, s) holding each message's row, at ``rows`` (`snapshot_rows`).
+        rows: (B,) the row of each message.
+    """
+
+    deliveries: list
+    receivers: np.ndarray
+    senders: np.ndarray
+    received_s: np.ndarray
+    made_in: np.ndarray
+    arrays: tuple[np.ndarray, np.ndarray, np.ndarray]
+    rows: np.ndarray
+
+    @classmethod
+    def of(cls, full: Sequence[Sequence]) -> DeliveredStates | None:
+        """From each receiver's deliveries of full messages; None if there are none."""
+        deliveries = [d for got in full for d in got]
+        if not deliveries:
+            return None
+        count = len(deliveries)
+        payloads = [d.payload for d in deliveries]
+        arrays, rows = snapshot_rows(payloads)
+        return cls(
+            deliveries,
+            np.fromiter((d.receiver for d in deliveries), dtype=np.int64, count=count),
+            np.fromiter((d.sender for d in deliveries), dtype=np.int64, count=count),
+            np.fromiter((d.arrival_s for d in deliveries), dtype=np.float64, count=count),
+            np.fromiter((p.round_index for p in payloads), dtype=np.int64, count=count),
+            arrays,
+            rows,
+        )
 
 
 @dataclass(frozen=True, slots=True)

@@ -28,9 +28,9 @@ from edcbba.core.consensus_kernel import apply_pairs, equal_rows
 from edcbba.core.convergence import team_converged
 from edcbba.core.state import TeamState
 from edcbba.messages import (
+    DeliveredStates,
     DigestMessage,
     StateMessage,
-    snapshot_rows,
     stack_states,
     state_digest,
 )
@@ -161,6 +161,8 @@ class _Heard:
     dirty: np.ndarray
     full: Sequence[Sequence[Delivery]]
     arrived: Sequence[Sequence[Delivery]]
+    #: ``full`` as arrays (None: no full message arrived, or whole broadcasts were read).
+    states: DeliveredStates | None = None
 
 
 def _consensus_phase(
@@ -197,9 +199,10 @@ def _consensus_phase(
     full = [[d for d in a if isinstance(d.payload, StateMessage)] for a in arrived]
     digests = [[d.payload for d in a if isinstance(d.payload, DigestMessage)] for a in arrived]
     features.pruning.heard(arrived)
-    stale = features.evidence.stale(full, n_agents, features.break_ties)
+    states = DeliveredStates.of(full)
+    stale = features.evidence.stale(states, n_agents, features.break_ties)
     if ctx.clock is None:
-        moved = apply_compiled(team, full, causes, features.break_ties)
+        moved = apply_compiled(team, states, causes, features.break_ties)
     else:
         # One agent at a time, each timed: the same result as the batch (each agent
         # reads and writes only its own rows).
@@ -211,12 +214,12 @@ def _consensus_phase(
                 apply_arrived(team, [messages], causes, features.break_ties)
                 spent[i] += perf_counter() - started
         moved = _moved(team, bids_before, winners_before)
-    return _Heard(stale, digests, causes, moved, full, arrived)
+    return _Heard(stale, digests, causes, moved, full, arrived, states)
 
 
 def apply_compiled(
     team: TeamState,
-    arrived: Sequence[Sequence[Delivery]],
+    states: DeliveredStates | None,
     causes: list[list[Delivery]] | None = None,
     break_ties: bool = False,
 ) -> np.ndarray:
@@ -225,18 +228,14 @@ def apply_compiled(
     Returns:
         Per agent: do its winning bids or winners differ from before?
     """
-    deliveries = [d for got in arrived for d in got]
-    if not deliveries:
+    if states is None:
         return np.zeros(len(team.agents), dtype=bool)
-    count = len(deliveries)
-    receivers = np.fromiter((d.receiver for d in deliveries), dtype=np.int64, count=count)
-    senders = np.fromiter((d.sender for d in deliveries), dtype=np.int64, count=count)
-    received_s = np.fromiter((d.arrival_s for d in deliveries), dtype=np.float64, count=count)
-    arrays, rows = snapshot_rows([d.payload for d in deliveries])
-    moved, touched = apply_pairs(team, receivers, senders, rows, received_s, arrays, break_ties)
+    moved, touched = apply_pairs(team, states.receivers, states.senders, states.rows,
+                                 states.received_s, states.arrays, break_ties)  # fmt: skip
     if causes is not None:
         for n in np.flatnonzero(touched).tolist():
-            causes[deliveries[n].receiver].append(deliveries[n])
+            delivery = states.deliveries[n]
+            causes[delivery.receiver].append(delivery)
     return moved
 
 
@@ -282,28 +281,25 @@ def _digest_checks(team: TeamState, heard: _Heard, overhears: bool):
             if overhears:
                 consistent[i] = frozenset(m.sender for m in beacons if m.digest == own)
     if overhears:
-        for i, senders in _carrying_own_state(team, heard.full).items():
+        for i, senders in _carrying_own_state(team, heard.states).items():
             consistent[i] = consistent[i] | senders
     return mismatch, matched, consistent
 
 
-def _carrying_own_state(team: TeamState, full: list[list[Delivery]]) -> dict[int, set[int]]:
+def _carrying_own_state(team: TeamState, states: DeliveredStates | None) -> dict[int, set[int]]:
     """Per receiver, the senders of its full messages whose (y, z) row equals its own.
 
     Every delivery's sender row (in the snapshot it carries) against the receiver's
     current row, in one compiled loop that stops at the first entry that differs.
     """
-    deliveries = [d for got in full for d in got]
-    if not deliveries:
+    if states is None:
         return {}
-    count = len(deliveries)
-    receivers = np.fromiter((d.receiver for d in deliveries), dtype=np.int64, count=count)
-    senders = np.fromiter((d.sender for d in deliveries), dtype=np.int64, count=count)
-    (bids_k, winners_k, _), rows = snapshot_rows([d.payload for d in deliveries])
-    equal = equal_rows(bids_k, winners_k, rows, team.winning_bids, team.winners, receivers)
+    bids_k, winners_k, _ = states.arrays
+    receivers = states.receivers
+    equal = equal_rows(bids_k, winners_k, states.rows, team.winning_bids, team.winners, receivers)
     carrying: dict[int, set[int]] = {}
     for n in np.flatnonzero(equal).tolist():
-        carrying.setdefault(int(receivers[n]), set()).add(int(senders[n]))
+        carrying.setdefault(int(receivers[n]), set()).add(int(states.senders[n]))
     return carrying
 
 

@@ -25,7 +25,7 @@ import numpy as np
 
 from edcbba.core.acbba import CONFIRM, RESET, UPDATE, acbba_decide
 from edcbba.core.state import TeamState
-from edcbba.messages import AsyncState, StateMessage, snapshot_rows
+from edcbba.messages import AsyncState, DeliveredStates, StateMessage
 
 __all__ = [
     "AsyncEvidence",
@@ -46,7 +46,7 @@ __all__ = [
 class NoEvidence:
     """No stale evidence: nothing is remembered, no neighbour is ever stale."""
 
-    def stale(self, full: Sequence[Sequence], n_agents: int, break_ties: bool) -> np.ndarray:
+    def stale(self, states: DeliveredStates | None, n_agents: int, break_ties: bool) -> np.ndarray:
         """Per agent: did a message it received show a stale neighbour? Never."""
         return np.zeros(n_agents, dtype=bool)
 
@@ -85,7 +85,7 @@ class SentHistory(NoEvidence):
         for kept, row in zip(self.rows, arrays, strict=True):
             kept[slot * self.n_agents + agent] = row
 
-    def stale(self, full: Sequence[Sequence], n_agents: int, break_ties: bool) -> np.ndarray:
+    def stale(self, states: DeliveredStates | None, n_agents: int, break_ties: bool) -> np.ndarray:
         """Per agent: did a full message it received show the sender missed its last one?
 
         The sender built its message after applying what reached it in earlier rounds;
@@ -97,26 +97,18 @@ class SentHistory(NoEvidence):
         from edcbba.core.consensus_kernel import would_change_rows  # noqa: PLC0415
 
         stale = np.zeros(n_agents, dtype=bool)
-        deliveries = [d for got in full for d in got]
-        if not deliveries or self.rows is None:
+        if states is None or self.rows is None:
             return stale
-        count = len(deliveries)
-        receivers = np.fromiter((d.receiver for d in deliveries), dtype=np.int64, count=count)
-        senders = np.fromiter((d.sender for d in deliveries), dtype=np.int64, count=count)
-        made = np.fromiter((d.payload.round_index for d in deliveries), np.int64, count=count)
+        receivers, made = states.receivers, states.made_in
         # The receiver's last broadcast from a round before the message's, if any.
         newest = self.newest[receivers]
         slot = np.where(self.sent_in[newest, receivers] < made, newest, 1 - newest)
-        has = self.sent_in[slot, receivers] < made
-        if not has.any():
-            return stale
-        pick = np.flatnonzero(has)
-        view, view_rows = snapshot_rows([deliveries[n].payload for n in pick.tolist()])
-        moved = would_change_rows(
-            senders[pick], receivers[pick], view, view_rows, self.rows,
-            slot[pick] * self.n_agents + receivers[pick], break_ties,
-        )  # fmt: skip
-        stale[receivers[pick[moved]]] = True
+        has = np.flatnonzero(self.sent_in[slot, receivers] < made)
+        if has.size:
+            mine = slot[has] * self.n_agents + receivers[has]
+            moved = would_change_rows(states.senders[has], receivers[has], states.arrays,
+                                      states.rows[has], self.rows, mine, break_ties)  # fmt: skip
+            stale[receivers[has[moved]]] = True
         return stale
 
 

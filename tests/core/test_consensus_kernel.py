@@ -182,6 +182,7 @@ def test_deliveries_in_one_loop_equal_the_numpy_steps(
     set one above the other (2) or gathered row by row (12); with ``threads`` 3 the
     pairs are split by receiver over 3 threads."""
     from edcbba.core import threads as core_threads
+    from edcbba.messages import DeliveredStates
     from edcbba.sync import _moved, apply_arrived, apply_compiled
 
     monkeypatch.setattr(core_threads, "THREADED_CELLS", 1 if threads > 1 else 1 << 60)
@@ -197,7 +198,7 @@ def test_deliveries_in_one_loop_equal_the_numpy_steps(
     before = (plain.winning_bids.copy(), plain.winners.copy())
     causes_compiled = [[] for _ in range(n_agents)]
     causes_plain = [[] for _ in range(n_agents)]
-    moved = apply_compiled(compiled, arrived, causes_compiled, break_ties)
+    moved = apply_compiled(compiled, DeliveredStates.of(arrived), causes_compiled, break_ties)
     apply_arrived(plain, arrived, causes_plain, break_ties)
     np.testing.assert_array_equal(moved, _moved(plain, *before))
     for name in ("winning_bids", "winners", "timestamps"):

@@ -149,7 +149,7 @@ def test_the_senders_carrying_a_receivers_state_are_those_array_equal_finds(n_sn
     per-delivery comparison, rows equal and not; the messages' snapshots read as they
     are (1), set one above the other (2) or gathered row by row (8)."""
     from edcbba.core.state import TeamState
-    from edcbba.messages import StateMessage
+    from edcbba.messages import DeliveredStates, StateMessage
     from edcbba.sync import _carrying_own_state
     from netsim import Delivery
 
@@ -183,5 +183,5 @@ def test_the_senders_carrying_a_receivers_state_are_those_array_equal_finds(n_sn
         }
         if same:
             want[i] = same
-    assert _carrying_own_state(team, full) == want
+    assert _carrying_own_state(team, DeliveredStates.of(full)) == want
     assert want  # some receivers hear their own state

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from edcbba.core.state import NO_WINNER, TeamState
-from edcbba.messages import AsyncState, StateMessage
+from edcbba.messages import AsyncState, DeliveredStates, StateMessage
 from edcbba.protocols.features import (
     AsyncEvidence,
     NoEvidence,
@@ -95,12 +95,12 @@ def test_stale_evidence_flags_a_receiver_whatever_the_order_of_its_messages():
     missed = Delivery(1, 0, _sent(1, 2, [0.0, 3.0], [NO_WINNER, 1]), 100, 2.0, 2.1)
     heard = Delivery(2, 0, _sent(2, 2, [9.0, 0.0], [0, NO_WINNER]), 100, 2.0, 2.1)
     for order in ([missed, heard], [heard, missed]):
-        stale = history.stale([order, [], [], []], N, break_ties=False)
+        stale = history.stale(DeliveredStates.of([order, [], [], []]), N, break_ties=False)
         assert stale.tolist() == [True, False, False, False]
-    assert not history.stale([[heard], [], [], []], N, break_ties=False).any()
+    assert not history.stale(DeliveredStates.of([[heard], [], [], []]), N, break_ties=False).any()
     # A message built before agent 0's broadcast says nothing about it.
     early = Delivery(1, 0, _sent(1, 0, [0.0, 3.0], [NO_WINNER, 1]), 100, 0.0, 0.1)
-    assert not history.stale([[early], [], [], []], N, break_ties=False).any()
+    assert not history.stale(DeliveredStates.of([[early], [], [], []]), N, break_ties=False).any()
 
 
 def test_async_stale_evidence_counts_a_claim_the_sender_would_still_confirm():
@@ -118,7 +118,11 @@ def test_async_stale_evidence_counts_a_claim_the_sender_would_still_confirm():
 
 def test_the_do_nothing_features_do_nothing():
     team, changed, last_bids, last_winners, causes, heard = _setup({1: [0, 3], 2: [0, 3]})
-    assert not NoEvidence().stale([[c] for c in causes[0]] + [[], []], N, False).any()
+    assert (
+        not NoEvidence()
+        .stale(DeliveredStates.of([[c] for c in causes[0]] + [[], []]), N, False)
+        .any()
+    )
     pruning = NoPruning()
     assert pruning.causes(N) is None and pruning.neighbours(0) is None
     assert not pruning.covered(team, changed, last_bids, last_winners, causes).any()
@@ -162,7 +166,8 @@ def test_stale_evidence_is_the_last_earlier_broadcasts_would_change():
                         ours = [a[None] for a in mine.arrays()]
                         want[r] |= would_change(np.array([d.sender]), np.array([r]), *theirs,
                                                 *ours, break_ties)[0]  # fmt: skip
-            np.testing.assert_array_equal(history.stale(full, n_agents, break_ties), want)
+            got = history.stale(DeliveredStates.of(full), n_agents, break_ties)
+            np.testing.assert_array_equal(got, want)
             flagged += int(want.sum())
             for agent in rng.permutation(n_agents)[: rng.integers(0, n_agents + 1)]:
                 sent = StateMessage(snapshot(), int(agent), round_index)
