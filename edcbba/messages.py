@@ -13,6 +13,7 @@ A digest beacon carries a 64-bit hash of (y, z) and costs 11 bytes.
 from __future__ import annotations
 
 import hashlib
+import operator
 import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -182,18 +183,23 @@ def snapshot_rows(
     snapshots the messages keep alive.
     """
     count = len(messages)
-    senders = np.fromiter((m.sender for m in messages), dtype=np.int64, count=count)
-    first = messages[0].snapshot
-    if all(m.snapshot is first for m in messages):
-        return first, senders
-    keys = np.fromiter((id(m.snapshot) for m in messages), dtype=np.int64, count=count)
-    _, where, groups = np.unique(keys, return_index=True, return_inverse=True)
-    snapshots = [messages[n].snapshot for n in where.tolist()]
-    n_agents = first[0].shape[0]
-    if len(snapshots) * n_agents <= count:
-        arrays = tuple(np.concatenate(parts) for parts in zip(*snapshots, strict=True))
+    senders = np.fromiter(map(_SENDER, messages), dtype=np.int64, count=count)
+    snapshots = list(map(_SNAPSHOT, messages))
+    keys = list(map(id, snapshots))
+    if keys.count(keys[0]) == count:
+        return snapshots[0], senders
+    _, where, groups = np.unique(np.array(keys), return_index=True, return_inverse=True)
+    distinct = [snapshots[n] for n in where.tolist()]
+    n_agents = distinct[0][0].shape[0]
+    if len(distinct) * n_agents <= count:
+        arrays = tuple(np.concatenate(parts) for parts in zip(*distinct, strict=True))
         return arrays, groups.reshape(-1) * n_agents + senders  # type: ignore[return-value]
     return stack_states(messages), np.arange(count)
+
+
+_SENDER = operator.attrgetter("sender")
+_SNAPSHOT = operator.attrgetter("snapshot")
+_ROUND = operator.attrgetter("round_index")
 
 
 @dataclass(frozen=True)
@@ -224,14 +230,15 @@ class DeliveredStates:
         if not deliveries:
             return None
         count = len(deliveries)
-        payloads = [d.payload for d in deliveries]
+        # The deliveries' fields, column by column (`netsim.Delivery` is a tuple).
+        senders, receivers, payloads, _, _, arrivals = zip(*deliveries, strict=True)
         arrays, rows = snapshot_rows(payloads)
         return cls(
             deliveries,
-            np.fromiter((d.receiver for d in deliveries), dtype=np.int64, count=count),
-            np.fromiter((d.sender for d in deliveries), dtype=np.int64, count=count),
-            np.fromiter((d.arrival_s for d in deliveries), dtype=np.float64, count=count),
-            np.fromiter((p.round_index for p in payloads), dtype=np.int64, count=count),
+            np.array(receivers, dtype=np.int64),
+            np.array(senders, dtype=np.int64),
+            np.array(arrivals, dtype=np.float64),
+            np.fromiter(map(_ROUND, payloads), dtype=np.int64, count=count),
             arrays,
             rows,
         )
