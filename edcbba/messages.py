@@ -182,19 +182,26 @@ def snapshot_rows(
     their rows gathered (`stack_states`): either way no more is copied than the
     snapshots the messages keep alive.
     """
+    arrays, rows, _, _ = _snapshot_rows(messages)
+    return arrays, rows
+
+
+def _snapshot_rows(messages: Sequence[StateMessage]):
+    """`snapshot_rows`, and the distinct snapshots with the index of each message's."""
     count = len(messages)
     senders = np.fromiter(map(_SENDER, messages), dtype=np.int64, count=count)
     snapshots = list(map(_SNAPSHOT, messages))
     keys = list(map(id, snapshots))
     if keys.count(keys[0]) == count:
-        return snapshots[0], senders
+        return snapshots[0], senders, [snapshots[0]], np.zeros(count, dtype=np.int64)
     _, where, groups = np.unique(np.array(keys), return_index=True, return_inverse=True)
+    groups = groups.reshape(-1)
     distinct = [snapshots[n] for n in where.tolist()]
     n_agents = distinct[0][0].shape[0]
     if len(distinct) * n_agents <= count:
         arrays = tuple(np.concatenate(parts) for parts in zip(*distinct, strict=True))
-        return arrays, groups.reshape(-1) * n_agents + senders  # type: ignore[return-value]
-    return stack_states(messages), np.arange(count)
+        return arrays, groups * n_agents + senders, distinct, groups
+    return stack_states(messages), np.arange(count), distinct, groups
 
 
 _SENDER = operator.attrgetter("sender")
@@ -213,6 +220,8 @@ class DeliveredStates:
         made_in: (B,) the round each message was built in.
         arrays: (y, z, s) holding each message's row, at ``rows`` (`snapshot_rows`).
         rows: (B,) the row of each message.
+        snapshots: the distinct snapshots the messages were cut from.
+        snapshot_of: (B,) the index in ``snapshots`` of each message's.
     """
 
     deliveries: list
@@ -222,6 +231,20 @@ class DeliveredStates:
     made_in: np.ndarray
     arrays: tuple[np.ndarray, np.ndarray, np.ndarray]
     rows: np.ndarray
+    snapshots: list
+    snapshot_of: np.ndarray
+
+    def sender_hashes(self, hashes) -> np.ndarray:
+        """(B, 2): each message's row hash in its snapshot (`edcbba.sync_bulk.RowHashes`)."""
+        rows = np.fromiter(map(_SENDER, (d.payload for d in self.deliveries)), np.int64,
+                           count=len(self.deliveries))  # fmt: skip
+        if len(self.snapshots) == 1:
+            return hashes.of_snapshot(self.snapshots[0])[rows]
+        out = np.empty((rows.shape[0], 2), dtype=np.uint64)
+        for n, snapshot in enumerate(self.snapshots):
+            mine = self.snapshot_of == n
+            out[mine] = hashes.of_snapshot(snapshot)[rows[mine]]
+        return out
 
     @classmethod
     def of(cls, full: Sequence[Sequence]) -> DeliveredStates | None:
@@ -232,7 +255,7 @@ class DeliveredStates:
         count = len(deliveries)
         # The deliveries' fields, column by column (`netsim.Delivery` is a tuple).
         senders, receivers, payloads, _, _, arrivals = zip(*deliveries, strict=True)
-        arrays, rows = snapshot_rows(payloads)
+        arrays, rows, snapshots, snapshot_of = _snapshot_rows(payloads)
         return cls(
             deliveries,
             np.array(receivers, dtype=np.int64),
@@ -241,6 +264,8 @@ class DeliveredStates:
             np.fromiter(map(_ROUND, payloads), dtype=np.int64, count=count),
             arrays,
             rows,
+            snapshots,
+            snapshot_of,
         )
 
 

@@ -37,7 +37,7 @@ from edcbba.messages import (
 from edcbba.outcome import AgentClock, RoundLog, RunContext, RunLog, Sent, Termination
 from edcbba.protocols import Observation, Send
 from edcbba.protocols.features import NoEvidence, NoPruning, SyncFeatures
-from edcbba.sync_bulk import BulkArrivals, apply_broadcasts
+from edcbba.sync_bulk import BulkArrivals, RowHashes, apply_broadcasts
 from netsim import Delivery
 
 __all__ = ["SyncMonitor", "apply_arrived", "build_timed", "run_sync"]
@@ -171,12 +171,14 @@ def _consensus_phase(
     round_index: int,
     absent: np.ndarray | None = None,
     bulk: BulkArrivals | None = None,
+    hashes: RowHashes | None = None,
 ) -> _Heard:
     """Apply what arrived since the last round; which agents' views moved.
 
     ``absent`` (mission mode): agents whose arrivals are discarded unread. ``bulk``:
     read the medium's whole broadcasts instead of the radios' deliveries (the same
-    result; see `edcbba.sync_bulk`).
+    result; see `edcbba.sync_bulk`). ``hashes``: the team's row hashes, up to date, for
+    the deliveries' path to recognise messages equal to their receiver's view.
     """
     team = ctx.team
     n_agents = len(team.agents)
@@ -202,7 +204,7 @@ def _consensus_phase(
     states = DeliveredStates.of(full)
     stale = features.evidence.stale(states, n_agents, features.break_ties)
     if ctx.clock is None:
-        moved = apply_compiled(team, states, causes, features.break_ties)
+        moved = apply_compiled(team, states, causes, features.break_ties, hashes)
     else:
         # One agent at a time, each timed: the same result as the batch (each agent
         # reads and writes only its own rows).
@@ -222,16 +224,22 @@ def apply_compiled(
     states: DeliveredStates | None,
     causes: list[list[Delivery]] | None = None,
     break_ties: bool = False,
+    hashes: RowHashes | None = None,
 ) -> np.ndarray:
     """`apply_arrived` in one compiled loop (`consensus_kernel.apply_pairs`), the same result.
+
+    With ``hashes`` (the team's row hashes, up to date), a message whose (y, z) row
+    equals its receiver's is recognised by hash and only merges timestamps.
 
     Returns:
         Per agent: do its winning bids or winners differ from before?
     """
     if states is None:
         return np.zeros(len(team.agents), dtype=bool)
+    compared = None if hashes is None else (hashes.digests, states.sender_hashes(hashes))
     moved, touched = apply_pairs(team, states.receivers, states.senders, states.rows,
-                                 states.received_s, states.arrays, break_ties)  # fmt: skip
+                                 states.received_s, states.arrays, break_ties,
+                                 compared)  # fmt: skip
     if causes is not None:
         for n in np.flatnonzero(touched).tolist():
             delivery = states.deliveries[n]
@@ -440,20 +448,22 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
     states = [protocol.new_state() for _ in team.agents]
     last = (team.winning_bids.copy(), team.winners.copy())
     bulk = _bulk_reader(ctx, features)
+    # On the deliveries' path the compiled consensus compares rows by hash too.
+    hashes = bulk if bulk is not None or ctx.clock is not None else RowHashes.of_team(team)
     round_index = 0
     while True:
-        heard = _consensus_phase(ctx, features, round_index, bulk=bulk)
+        heard = _consensus_phase(ctx, features, round_index, bulk=bulk, hashes=hashes)
         # Bundle building depends only on y, z and the bundle: unchanged, it adds nothing.
         dirty = np.flatnonzero(heard.dirty)
         build_timed(ctx, dirty.tolist())
         if ctx.clock is not None:
             ctx.clock.close_round()
         seen, last = _observe(team, features, heard, last, round_index, touched=dirty)
-        if bulk is not None:
+        if hashes is not None:
             # Every row consensus or a bundle changed (a row changed and changed back
             # keeps its hash).
-            bulk.refresh(team, dirty)
-            bulk.sent(last[0])
+            hashes.refresh(team, dirty)
+            hashes.sent(last[0])
         if ctx.on_round is not None:
             if bulk is not None:
                 bulk.flush(team)

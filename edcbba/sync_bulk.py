@@ -25,7 +25,7 @@ from edcbba.core.state import TeamState
 from edcbba.messages import DigestMessage, StateMessage, row_digests
 from netsim import Broadcast
 
-__all__ = ["BulkArrivals", "apply_broadcasts"]
+__all__ = ["BulkArrivals", "RowHashes", "apply_broadcasts"]
 
 #: Snapshots whose row hashes are kept (a message is applied within a round or two).
 KEPT_SNAPSHOTS = 4
@@ -35,35 +35,22 @@ KEPT_BEFORE_WINDOW = 8
 
 
 @dataclass
-class BulkArrivals:
-    """The sync driver's reader of whole broadcasts, and the row hashes it compares.
+class RowHashes:
+    """128-bit hashes of the team's current (y, z) rows and of the snapshots it sends.
 
     Attributes:
-        take: the medium's function returning the broadcasts delivered since its last call.
         digests: (N_a, 2) hashes of the team's current (y, z) rows.
         snapshots: per snapshot sent (keyed by the id of its y array, which it keeps
             alive), the hashes of its rows; the last `KEPT_SNAPSHOTS` only.
     """
 
-    take: Callable[[], list[Broadcast]]
     digests: np.ndarray
     snapshots: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
-    in_flight: Callable[[], int] | None = None
-    quiet: QuietRounds | None = None
 
     @classmethod
-    def start(cls, take: Callable[[], list[Broadcast]], team: TeamState) -> BulkArrivals:
+    def of_team(cls, team: TeamState) -> RowHashes:
         """Hash every row of the team once."""
-        rows = np.arange(len(team.agents))
-        # The medium's count of broadcasts not yet handed out, where it tells.
-        in_flight = getattr(getattr(take, "__self__", None), "broadcasts_in_flight", None)
-        return cls(take, row_digests(team.winning_bids, team.winners, rows), in_flight=in_flight)
-
-    def flush(self, team: TeamState) -> None:
-        """Bring the team's timestamps up to date after quiet rounds (`QuietRounds`)."""
-        quiet, self.quiet = self.quiet, None
-        if quiet is not None:
-            quiet.replay(team, self.digests)
+        return cls(row_digests(team.winning_bids, team.winners, np.arange(len(team.agents))))
 
     def refresh(self, team: TeamState, rows: np.ndarray) -> None:
         """Rows ``rows`` of the team changed: hash them again."""
@@ -85,6 +72,36 @@ class BulkArrivals:
             return kept[1]
         rows = np.arange(snapshot[0].shape[0])
         return row_digests(snapshot[0], snapshot[1], rows)
+
+
+@dataclass
+class BulkArrivals(RowHashes):
+    """The sync driver's reader of whole broadcasts, and the row hashes it compares.
+
+    Attributes:
+        take: the medium's function returning the broadcasts delivered since its last call.
+        in_flight: the medium's count of broadcasts not yet handed out, where it tells.
+        quiet: the quiet rounds put off (`QuietRounds`), if any.
+    """
+
+    take: Callable[[], list[Broadcast]] | None = None
+    in_flight: Callable[[], int] | None = None
+    quiet: QuietRounds | None = None
+
+    @classmethod
+    def start(cls, take: Callable[[], list[Broadcast]], team: TeamState) -> BulkArrivals:
+        """Hash every row of the team once."""
+        rows = np.arange(len(team.agents))
+        # The medium's count of broadcasts not yet handed out, where it tells.
+        in_flight = getattr(getattr(take, "__self__", None), "broadcasts_in_flight", None)
+        digests = row_digests(team.winning_bids, team.winners, rows)
+        return cls(digests, take=take, in_flight=in_flight)
+
+    def flush(self, team: TeamState) -> None:
+        """Bring the team's timestamps up to date after quiet rounds (`QuietRounds`)."""
+        quiet, self.quiet = self.quiet, None
+        if quiet is not None:
+            quiet.replay(team, self.digests)
 
 
 def apply_broadcasts(

@@ -363,5 +363,5 @@ class Radio:
             waiter.succeed()
 
 
-def _sender_then_time(delivery: Delivery) -> tuple[int, float]:
-    return delivery.sender, delivery.sent_s
+#: A delivery's (sender, sent_s), read in C (`Delivery` is a tuple: fields 0 and 4).
+_sender_then_time = operator.itemgetter(0, 4)

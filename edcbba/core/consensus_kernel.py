@@ -286,23 +286,29 @@ def apply_round(
     return moved
 
 
-def apply_pairs(team, receivers, senders, rows, received_s, arrays, break_ties):
+def apply_pairs(team, receivers, senders, rows, received_s, arrays, break_ties, hashes=None):
     """`edcbba.sync.apply_arrived` in one loop: each receiver's messages in their order.
 
     Pair b is row ``rows[b]`` of ``arrays`` (y, z, s stacked: `edcbba.messages.
     snapshot_rows`), sent by ``senders[b]``, received by ``receivers[b]`` at
     ``received_s[b]``; a receiver's pairs are in the order it applies them. Table 1,
     with `edcbba.core.consensus.tie_updates` if ``break_ties``, the timestamps, and the
-    releases, bit for bit the numpy path's (no row is skipped by hash).
+    releases, bit for bit the numpy path's. ``hashes``: (the team's current row hashes,
+    each pair's sender row hash), as `apply_round` takes them: a message equal to its
+    receiver's unchanged view only merges timestamps (on equal views the table, and the
+    tie-break, change nothing).
 
     Returns:
         Per agent: do its winning bids or winners differ from before? And per pair: did
         the table update or reset an entry of its receiver (`apply_arrived`'s causes)?
     """
-    digests = np.zeros((len(team.agents), 2), dtype=np.uint64)
-    never = np.ones((receivers.shape[0], 2), dtype=np.uint64)  # no hash is equal
-    return _apply_pairs(team, receivers, senders, rows, received_s, digests, never, arrays,
-                        break_ties)  # fmt: skip
+    if hashes is None:
+        digests = np.zeros((len(team.agents), 2), dtype=np.uint64)
+        sender_hash = np.ones((receivers.shape[0], 2), dtype=np.uint64)  # never equal
+    else:
+        digests, sender_hash = hashes
+    return _apply_pairs(team, receivers, senders, rows, received_s, digests, sender_hash,
+                        arrays, break_ties)  # fmt: skip
 
 
 def _apply_pairs(team, receivers, senders, rows, received_s, digests, sender_hash, arrays,

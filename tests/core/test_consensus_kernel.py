@@ -169,21 +169,24 @@ def _deliveries(rng, n_agents, snapshots, arrivals=(5.0, 6.0)):
     return arrived
 
 
+@pytest.mark.parametrize("hashed", [False, True])
 @pytest.mark.parametrize("threads", [1, 3])
 @pytest.mark.parametrize("break_ties", [False, True])
 @pytest.mark.parametrize("n_snapshots", [1, 2, 12])
 @pytest.mark.parametrize("seed", range(8))
 def test_deliveries_in_one_loop_equal_the_numpy_steps(
-    seed, n_snapshots, break_ties, threads, monkeypatch
+    seed, n_snapshots, break_ties, threads, hashed, monkeypatch
 ):
     """`apply_compiled` against `apply_arrived`: views, timestamps, bundles, paths, the
     rows moved and the deliveries that changed each receiver (relay pruning's causes),
     with and without the tie-break. The messages' snapshots are read as they are (1),
     set one above the other (2) or gathered row by row (12); with ``threads`` 3 the
-    pairs are split by receiver over 3 threads."""
+    pairs are split by receiver over 3 threads; ``hashed``: messages equal to their
+    receiver's view (some are) recognised by row hash."""
     from edcbba.core import threads as core_threads
     from edcbba.messages import DeliveredStates
     from edcbba.sync import _moved, apply_arrived, apply_compiled
+    from edcbba.sync_bulk import RowHashes
 
     monkeypatch.setattr(core_threads, "THREADED_CELLS", 1 if threads > 1 else 1 << 60)
     monkeypatch.setattr(core_threads, "usable_cores", lambda: threads)
@@ -195,10 +198,20 @@ def test_deliveries_in_one_loop_equal_the_numpy_steps(
         snapshots.append((view.winning_bids.copy(), view.winners.copy(), view.timestamps.copy()))
     arrived = _deliveries(rng, n_agents, snapshots)
     compiled, plain = (_team_with_bundles(seed, n_agents, n_tasks, k) for _ in range(2))
+    for team in (compiled, plain):  # some receivers hold the view of one they hear
+        for r in range(0, n_agents, 3):
+            if arrived[r]:
+                bids_k, winners_k, _ = arrived[r][-1].payload.arrays()
+                team.winning_bids[r], team.winners[r] = bids_k, winners_k
     before = (plain.winning_bids.copy(), plain.winners.copy())
     causes_compiled = [[] for _ in range(n_agents)]
     causes_plain = [[] for _ in range(n_agents)]
-    moved = apply_compiled(compiled, DeliveredStates.of(arrived), causes_compiled, break_ties)
+    hashes = RowHashes.of_team(compiled) if hashed else None
+    states = DeliveredStates.of(arrived)
+    if hashed:
+        equal = hashes.digests[states.receivers] == states.sender_hashes(hashes)
+        assert equal.all(axis=1).any()  # the hash test has something to recognise
+    moved = apply_compiled(compiled, states, causes_compiled, break_ties, hashes)
     apply_arrived(plain, arrived, causes_plain, break_ties)
     np.testing.assert_array_equal(moved, _moved(plain, *before))
     for name in ("winning_bids", "winners", "timestamps"):
