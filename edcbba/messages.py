@@ -182,26 +182,26 @@ def snapshot_rows(
     their rows gathered (`stack_states`): either way no more is copied than the
     snapshots the messages keep alive.
     """
-    arrays, rows, _, _ = _snapshot_rows(messages)
+    arrays, rows, _, _, _ = _snapshot_rows(messages)
     return arrays, rows
 
 
 def _snapshot_rows(messages: Sequence[StateMessage]):
-    """`snapshot_rows`, and the distinct snapshots with the index of each message's."""
+    """`snapshot_rows`; the distinct snapshots, the index of each message's, its sender."""
     count = len(messages)
     senders = np.fromiter(map(_SENDER, messages), dtype=np.int64, count=count)
     snapshots = list(map(_SNAPSHOT, messages))
     keys = list(map(id, snapshots))
     if keys.count(keys[0]) == count:
-        return snapshots[0], senders, [snapshots[0]], np.zeros(count, dtype=np.int64)
+        return snapshots[0], senders, [snapshots[0]], np.zeros(count, dtype=np.int64), senders
     _, where, groups = np.unique(np.array(keys), return_index=True, return_inverse=True)
     groups = groups.reshape(-1)
     distinct = [snapshots[n] for n in where.tolist()]
     n_agents = distinct[0][0].shape[0]
     if len(distinct) * n_agents <= count:
         arrays = tuple(np.concatenate(parts) for parts in zip(*distinct, strict=True))
-        return arrays, groups * n_agents + senders, distinct, groups
-    return stack_states(messages), np.arange(count), distinct, groups
+        return arrays, groups * n_agents + senders, distinct, groups, senders
+    return stack_states(messages), np.arange(count), distinct, groups, senders
 
 
 _SENDER = operator.attrgetter("sender")
@@ -222,6 +222,7 @@ class DeliveredStates:
         rows: (B,) the row of each message.
         snapshots: the distinct snapshots the messages were cut from.
         snapshot_of: (B,) the index in ``snapshots`` of each message's.
+        row_in_snapshot: (B,) each message's row in its snapshot (its sender's).
     """
 
     deliveries: list
@@ -233,11 +234,11 @@ class DeliveredStates:
     rows: np.ndarray
     snapshots: list
     snapshot_of: np.ndarray
+    row_in_snapshot: np.ndarray
 
     def sender_hashes(self, hashes) -> np.ndarray:
         """(B, 2): each message's row hash in its snapshot (`edcbba.sync_bulk.RowHashes`)."""
-        rows = np.fromiter(map(_SENDER, (d.payload for d in self.deliveries)), np.int64,
-                           count=len(self.deliveries))  # fmt: skip
+        rows = self.row_in_snapshot
         if len(self.snapshots) == 1:
             return hashes.of_snapshot(self.snapshots[0])[rows]
         out = np.empty((rows.shape[0], 2), dtype=np.uint64)
@@ -253,19 +254,21 @@ class DeliveredStates:
         if not deliveries:
             return None
         count = len(deliveries)
-        # The deliveries' fields, column by column (`netsim.Delivery` is a tuple).
-        senders, receivers, payloads, _, _, arrivals = zip(*deliveries, strict=True)
-        arrays, rows, snapshots, snapshot_of = _snapshot_rows(payloads)
+        # The deliveries' fields read in C (`netsim.Delivery` is a tuple: sender,
+        # receiver, payload, size, sent_s, arrival_s).
+        payloads = list(map(operator.itemgetter(2), deliveries))
+        arrays, rows, snapshots, snapshot_of, row_in_snapshot = _snapshot_rows(payloads)
         return cls(
             deliveries,
-            np.array(receivers, dtype=np.int64),
-            np.array(senders, dtype=np.int64),
-            np.array(arrivals, dtype=np.float64),
+            np.fromiter(map(operator.itemgetter(1), deliveries), dtype=np.int64, count=count),
+            np.fromiter(map(operator.itemgetter(0), deliveries), dtype=np.int64, count=count),
+            np.fromiter(map(operator.itemgetter(5), deliveries), dtype=np.float64, count=count),
             np.fromiter(map(_ROUND, payloads), dtype=np.int64, count=count),
             arrays,
             rows,
             snapshots,
             snapshot_of,
+            row_in_snapshot,
         )
 
 
