@@ -66,8 +66,8 @@ def main() -> None:
     parser.add_argument("--agents", type=int, nargs="+", default=[25, 50, 100, 200, 400, 1000])
     parser.add_argument("--protocols", nargs="+", default=["cbba", "ed-cbba", "ed-cbba-digest"])
     parser.add_argument("--digest-up-to", type=int, default=400,
-                        help="largest N_a for ed-cbba-digest (its per-agent path: N_a = 400 "
-                             "takes about 3 min, 1000 about an hour)")  # fmt: skip
+                        help="largest N_a for ed-cbba-digest (it reads every delivery: "
+                             "N_a = 400 takes about 30 s, 1000 about 10 min)")  # fmt: skip
     parser.add_argument("--repeats", type=int, default=5,
                         help="runs timed (the median) up to N_a = 200; one above")  # fmt: skip
     parser.add_argument("--tasks-at", type=int, default=100, help="N_a of the tasks table")
