@@ -172,22 +172,16 @@ def stack_states(
     return out  # type: ignore[return-value]
 
 
-def snapshot_rows(
-    messages: Sequence[StateMessage],
-) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
-    """(y, z, s) arrays that hold every message's row, and the row of each message.
+def snapshot_rows(messages: Sequence[StateMessage]):
+    """Arrays holding every message's row, and where each message's row and snapshot are.
 
-    Messages of one snapshot read it as it is. Messages of several are set one above
-    the other where that copies fewer rows than there are messages, and otherwise have
-    their rows gathered (`stack_states`): either way no more is copied than the
-    snapshots the messages keep alive.
+    Returns (y, z, s) arrays, each message's row in them, the distinct snapshots, the
+    index of each message's, and its row in that snapshot (its sender). Messages of one
+    snapshot read it as it is. Messages of several are set one above the other where
+    that copies fewer rows than there are messages, and otherwise have their rows
+    gathered (`stack_states`): either way no more is copied than the snapshots the
+    messages keep alive.
     """
-    arrays, rows, _, _, _ = _snapshot_rows(messages)
-    return arrays, rows
-
-
-def _snapshot_rows(messages: Sequence[StateMessage]):
-    """`snapshot_rows`; the distinct snapshots, the index of each message's, its sender."""
     count = len(messages)
     senders = np.fromiter(map(_SENDER, messages), dtype=np.int64, count=count)
     snapshots = list(map(_SNAPSHOT, messages))
@@ -257,7 +251,7 @@ class DeliveredStates:
         # The deliveries' fields read in C (`netsim.Delivery` is a tuple: sender,
         # receiver, payload, size, sent_s, arrival_s).
         payloads = list(map(operator.itemgetter(2), deliveries))
-        arrays, rows, snapshots, snapshot_of, row_in_snapshot = _snapshot_rows(payloads)
+        arrays, rows, snapshots, snapshot_of, row_in_snapshot = snapshot_rows(payloads)
         return cls(
             deliveries,
             np.fromiter(map(operator.itemgetter(1), deliveries), dtype=np.int64, count=count),

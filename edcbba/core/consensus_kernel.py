@@ -53,9 +53,17 @@ def _who(z, i, k, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls):
 
 
 @numba.njit(cache=True, nogil=True)
-def _action(i, k, zk, zi, yk, yi, sk_zk, si_zk, sk_zi, si_zi, break_ties, table, no_winner,
-            sender_cls, receiver_cls, nobody_cls, other_cls, update):  # fmt: skip
-    """Table 1 on one entry where the views differ, and `consensus.tie_updates` if asked."""
+def _action(i, k, zk, zi, yk, yi, stamps_k, row_k, stamps_i, row_i, break_ties, table,
+            no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update):  # fmt: skip
+    """Table 1 on one entry where the views differ, and `consensus.tie_updates` if asked.
+
+    Receiver ``i`` holds (``zi``, ``yi``) and stamps row ``row_i`` of ``stamps_i``; the
+    message of ``k`` carries (``zk``, ``yk``) and stamps row ``row_k`` of ``stamps_k``.
+    """
+    zk_at = 0 if zk == no_winner else zk
+    zi_at = 0 if zi == no_winner else zi
+    sk_zk, si_zk = stamps_k[row_k, zk_at], stamps_i[row_i, zk_at]
+    sk_zi, si_zi = stamps_k[row_k, zi_at], stamps_i[row_i, zi_at]
     ck = _who(zk, i, k, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls)
     ci = _who(zi, i, k, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls)
     outbid = (yk > yi) or (yk == yi and zk < zi)
@@ -102,10 +110,7 @@ def _apply_one(bids, winners, stamps, i, k, row, bids_k, winners_k, stamps_k, re
             yi = bids[i, j]
             if zk == zi and yk == yi:
                 continue
-            zk_at = 0 if zk == no_winner else zk
-            zi_at = 0 if zi == no_winner else zi
-            action = _action(i, k, zk, zi, yk, yi, stamps_k[row, zk_at], stamps[i, zk_at],
-                             stamps_k[row, zi_at], stamps[i, zi_at], break_ties, table,
+            action = _action(i, k, zk, zi, yk, yi, stamps_k, row, stamps, i, break_ties, table,
                              no_winner, sender_cls, receiver_cls, nobody_cls, other_cls,
                              update)  # fmt: skip
             if action == update:
@@ -290,7 +295,7 @@ def apply_pairs(team, receivers, senders, rows, received_s, arrays, break_ties, 
     """`edcbba.sync.apply_arrived` in one loop: each receiver's messages in their order.
 
     Pair b is row ``rows[b]`` of ``arrays`` (y, z, s stacked: `edcbba.messages.
-    snapshot_rows`), sent by ``senders[b]``, received by ``receivers[b]`` at
+    DeliveredStates`), sent by ``senders[b]``, received by ``receivers[b]`` at
     ``received_s[b]``; a receiver's pairs are in the order it applies them. Table 1,
     with `edcbba.core.consensus.tie_updates` if ``break_ties``, the timestamps, and the
     releases, bit for bit the numpy path's. ``hashes``: (the team's current row hashes,
@@ -374,10 +379,7 @@ def _would_change(receivers, senders, bids_a, winners_a, stamps_a, rows_a, bids_
             yi, yk = bids_a[a, j], bids_b[b, j]
             if zk == zi and yk == yi:
                 continue
-            zk_at = 0 if zk == no_winner else zk
-            zi_at = 0 if zi == no_winner else zi
-            action = _action(i, k, zk, zi, yk, yi, stamps_b[b, zk_at], stamps_a[a, zk_at],
-                             stamps_b[b, zi_at], stamps_a[a, zi_at], break_ties, table,
+            action = _action(i, k, zk, zi, yk, yi, stamps_b, b, stamps_a, a, break_ties, table,
                              no_winner, sender_cls, receiver_cls, nobody_cls, other_cls,
                              update)  # fmt: skip
             # A reset of an entry that is already empty changes nothing.

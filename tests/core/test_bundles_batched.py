@@ -54,6 +54,17 @@ def _views(rng, score, n_agents, n_tasks):
     return bids, winners
 
 
+def _rule_choice(score, i, path, bids, winners):
+    """`build_bundle`'s choice for agent ``i`` on every task's `marginal_gains`: (task,
+    gain, position), or None if nothing beats its view with a positive gain."""
+    g, where = score.marginal_gains(i, path)
+    y, z = bids[i], winners[i]
+    beats = (g > y) | ((g == y) & (z != NO_WINNER) & (i < z))
+    beats[path] = False
+    j = int(np.argmax(np.where(beats, g, -np.inf)))
+    return (j, g[j], where[j]) if beats[j] and g[j] > 0.0 else None
+
+
 @pytest.mark.parametrize("varied", [False, True])
 @pytest.mark.parametrize("seed", range(8))
 def test_the_task_taken_next_is_build_bundles_choice_from_every_gain(seed, varied):
@@ -68,13 +79,9 @@ def test_the_task_taken_next_is_build_bundles_choice_from_every_gain(seed, varie
     paths = [[int(t) for t in rng.permutation(n_tasks)[: rng.integers(0, 6)]] for _ in agents]
     tasks, gains, positions = score.best_additions(agents, paths, bids, winners)
     for i, path in zip(agents, paths, strict=True):
-        g, where = score.marginal_gains(i, path)
-        y, z = bids[i], winners[i]
-        beats = (g > y) | ((g == y) & (z != NO_WINNER) & (i < z))
-        beats[path] = False
-        j = int(np.argmax(np.where(beats, g, -np.inf)))
-        if beats[j] and g[j] > 0.0:
-            assert (tasks[i], gains[i], positions[i]) == (j, g[j], where[j])
+        want = _rule_choice(score, i, path, bids, winners)
+        if want is not None:
+            assert (tasks[i], gains[i], positions[i]) == want
         else:
             assert tasks[i] == -1
     assert (tasks >= 0).any() and (tasks == -1).any()
@@ -176,14 +183,10 @@ def test_the_windowed_task_taken_next_is_build_bundles_choice_from_every_bid(see
     tasks, gains, positions = score.best_additions(agents, paths, bids, winners)
     kept = score._last_start.copy()
     for i, path in zip(agents, paths, strict=True):
-        g, where = score.marginal_gains(i, path)
-        y, z = bids[i], winners[i]
-        beats = (g > y) | ((g == y) & (z != NO_WINNER) & (i < z))
-        beats[path] = False
-        j = int(np.argmax(np.where(beats, g, -np.inf)))
-        if beats[j] and g[j] > 0.0:
-            assert (tasks[i], gains[i], positions[i]) == (j, g[j], where[j])
-            assert kept[i, j] == score._last_start[i, j]
+        want = _rule_choice(score, i, path, bids, winners)
+        if want is not None:
+            assert (tasks[i], gains[i], positions[i]) == want
+            assert kept[i, want[0]] == score._last_start[i, want[0]]
         else:
             assert tasks[i] == -1
     assert (tasks >= 0).any() and (tasks == -1).any()
