@@ -8,6 +8,8 @@ it gives up (802.15.4), ``give_up``.
 
 Timers are SimPy timeouts tagged with a per-node generation number: starting a new
 timer for a node invalidates its older ones, which then do nothing when they fire.
+The 802.11 DCF, whose backoffs are mostly frozen before they end, keeps its own
+(`Dcf`): one SimPy event for the earliest, in the place its own timeout would have had.
 
 Variants are registered by name in `MACS`; `MAC_KINDS` is the tuple of names the
 configuration accepts.
@@ -15,15 +17,17 @@ configuration accepts.
 
 from __future__ import annotations
 
+import heapq
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
+import simpy
+from simpy.core import NORMAL
 
 if TYPE_CHECKING:
-    import simpy
-
     from netsim.config import MacConfig
 
 __all__ = ["MACS", "MAC_KINDS", "Csma802154", "Dcf", "DcfPostBackoff", "Jitter", "Mac", "NoMac"]
@@ -133,7 +137,18 @@ class Dcf(Mac):
 
     The slot counter is frozen while the medium is busy and resumed after a new
     DIFS of idle medium; no ACK, no retry, no EIFS, and the window never doubles.
+
+    Backoff timers are kept per node (when each ends, and the SimPy event id it takes),
+    not as one SimPy timeout each: most are frozen by the next frame before they end.
+    A timer takes its event id from the environment's counter when it is set, as a
+    timeout would, and only the earliest running one is put in SimPy's queue, under
+    that time and id; so every backoff ends at the place in SimPy's order its own
+    timeout would have had, ties in the same slot included.
     """
+
+    #: True: every timer in SimPy's queue from when it is set, as one SimPy timeout per
+    #: timer had it; the tests hold the default to it.
+    reference = False
 
     def __init__(
         self,
@@ -149,8 +164,14 @@ class Dcf(Mac):
         self._access_start = [0.0] * n
         self._jitter = config.access_jitter_s
         self._pending_begin = [0] * n
-        self._counting = np.zeros(n, dtype=bool)
+        self._counting = np.zeros(n, dtype=bool)  # backoff running: its timer is live
         self._waiting = np.zeros(n, dtype=bool)  # access frozen, waits for idle
+        # Per node, the SimPy event id its live timer took (-1: none); the timers in
+        # SimPy's queue, and those kept out of it, as heaps of (time, id, node) (the
+        # kept ones dropped when they come to the top dead).
+        self._timer_eid = [-1] * n
+        self._timers: list[tuple[float, int, int]] = []
+        self._queued: list[tuple[float, int, int]] = []
 
     def begin(self, node: int, first_frame: bool) -> None:
         """Start access for `node`'s next frame, after its send jitter if it has one."""
@@ -181,13 +202,74 @@ class Dcf(Mac):
         self._access_start[node] = start_s
         self._counting[node] = True
         self._waiting[node] = False
-        delay = start_s + self._backoff_left[node] * self.config.slot_s - self.env.now
-        self._after(delay, self._done, node)
+        env = self.env
+        now = env.now
+        delay = start_s + self._backoff_left[node] * self.config.slot_s - now
+        eid = next(env._eid)
+        self._timer_eid[node] = eid
+        self._queue((now + delay, eid, node))  # SimPy's sum for a timeout of `delay`
 
-    def _done(self, node: int, gen: int) -> None:
-        if self._gen[node] == gen:
+    def _count_all(self, nodes: list[int], start_s: float) -> None:
+        """`_count` of each of `nodes` (ascending) in turn, from one `start_s`.
+
+        Their timers are kept, and only the first is queued, if it comes before every
+        queued one.
+        """
+        if self.reference:
+            for node in nodes:
+                self._count(node, start_s)
+            return
+        env = self.env
+        now = env.now
+        slot = self.config.slot_s
+        left, access_start, timer_eid = self._backoff_left, self._access_start, self._timer_eid
+        timers = self._timers
+        self._counting[nodes] = True
+        self._waiting[nodes] = False
+        # The ids these timeouts, set in this order, would take.
+        eid = next(itertools.islice(env._eid, len(nodes) - 1, None)) - len(nodes)
+        for node in nodes:
+            eid += 1
+            access_start[node] = start_s
+            timer_eid[node] = eid
+            heapq.heappush(timers, (now + (start_s + left[node] * slot - now), eid, node))
+        self._queue_first()
+
+    def _queue(self, timer: tuple[float, int, int]) -> None:
+        """Put `timer` (time, event id, node) in SimPy's queue under its time and id."""
+        event = simpy.Event(self.env)
+        event._ok = True
+        event._value = None
+        event.callbacks.append(self._fire)
+        heapq.heappush(self.env._queue, (timer[0], NORMAL, timer[1], event))
+        heapq.heappush(self._queued, timer)
+
+    def _queue_first(self) -> None:
+        """Queue the first kept timer still live, if it comes before every queued one."""
+        timers, live, queued = self._timers, self._timer_eid, self._queued
+        while timers:
+            first = timers[0]
+            if live[first[2]] == first[1]:
+                if not queued or first < queued[0]:
+                    self._queue(first)
+                return
+            heapq.heappop(timers)  # its node was frozen, or its timer fired
+
+    def _fire(self, _event: simpy.Event) -> None:
+        # SimPy processes the queued timers in (time, id) order, and a kept timer comes
+        # after a queued one: the first live timer is this one, if it is live.
+        _, eid, node = heapq.heappop(self._queued)
+        if self._timer_eid[node] == eid:
+            self._timer_eid[node] = -1
             self._counting[node] = False
-            self._start(node)
+            self._done(node)
+        # (Otherwise its node was frozen or counts again.)
+        if self._timers:
+            self._queue_first()
+
+    def _done(self, node: int) -> None:
+        """`node`'s backoff has ended."""
+        self._start(node)
 
     def _on_busy(self, detect: np.ndarray, newly_busy: np.ndarray) -> None:
         freeze = newly_busy & self._counting
@@ -197,20 +279,18 @@ class Dcf(Mac):
         slot = self.config.slot_s
         for b in freeze.nonzero()[0].tolist():
             if now > self._access_start[b]:
-                # Slots that ended idle (a boundary exactly at `now` counts: the
-                # busy signal is sensed after decisions due at this instant).
+                # Slots that ended idle (a boundary exactly at `now` counts: the busy
+                # signal is sensed after decisions due at this instant).
                 elapsed = math.floor((now - self._access_start[b]) / slot + 1e-6)
                 self._backoff_left[b] = max(self._backoff_left[b] - elapsed, 0)
-            self._gen[b] += 1
-            self._counting[b] = False
-            self._waiting[b] = True
+            self._timer_eid[b] = -1
+        self._counting[freeze] = False
+        self._waiting[freeze] = True
 
     def _on_idle(self, now_idle: np.ndarray) -> None:
         resume = now_idle & self._waiting
         if resume.any():
-            start = self.env.now + self.config.difs_s
-            for b in resume.nonzero()[0].tolist():
-                self._count(b, start)
+            self._count_all(resume.nonzero()[0].tolist(), self.env.now + self.config.difs_s)
 
 
 class DcfPostBackoff(Dcf):
@@ -246,10 +326,7 @@ class DcfPostBackoff(Dcf):
             self._backoff_left[node] = self._draw(node)
             self._waiting[node] = True
 
-    def _done(self, node: int, gen: int) -> None:
-        if self._gen[node] != gen:
-            return
-        self._counting[node] = False
+    def _done(self, node: int) -> None:
         self._backoff_left[node] = 0
         if self._has_frame[node]:
             self._has_frame[node] = False
