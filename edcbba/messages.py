@@ -217,6 +217,9 @@ class DeliveredStates:
         snapshots: the distinct snapshots the messages were cut from.
         snapshot_of: (B,) the index in ``snapshots`` of each message's.
         row_in_snapshot: (B,) each message's row in its snapshot (its sender's).
+        sources, source_of: read from whole broadcasts (`of_broadcasts`): the
+            broadcasts, and the one each delivery is part of; ``deliveries`` is then
+            empty (`carried` gives the broadcasts).
     """
 
     deliveries: list
@@ -229,6 +232,19 @@ class DeliveredStates:
     snapshots: list
     snapshot_of: np.ndarray
     row_in_snapshot: np.ndarray
+    sources: list | None = None
+    source_of: np.ndarray | None = None
+
+    def carried(self, pairs: np.ndarray) -> list:
+        """The messages of deliveries ``pairs``, each with its ``sender`` and ``payload``.
+
+        Each `netsim.Delivery`; or, where the round was read whole, the
+        `netsim.Broadcast` each is part of.
+        """
+        if self.sources is None:
+            return [self.deliveries[n] for n in pairs.tolist()]
+        sources = self.sources
+        return [sources[b] for b in self.source_of[pairs].tolist()]
 
     def sender_hashes(self, hashes) -> np.ndarray:
         """(B, 2): each message's row hash in its snapshot (`edcbba.sync_bulk.RowHashes`)."""
@@ -264,6 +280,44 @@ class DeliveredStates:
             snapshot_of,
             row_in_snapshot,
         )
+
+    @classmethod
+    def of_broadcasts(cls, full: Sequence) -> DeliveredStates | None:
+        """From a round's whole broadcasts of full messages; None if there are none.
+
+        ``full``: `netsim.Broadcast` records, in the order delivered. Each receiver's
+        deliveries in (sender, send time) order, ties in the order delivered, as
+        `netsim.Radio.take_arrived` hands a receiver its own: the same deliveries,
+        receiver by receiver in the same order, as `of` on the radios'.
+        """
+        if not full:
+            return None
+        full = sorted(full, key=_SENDER_SENT)  # stable
+        count = len(full)
+        payloads = list(map(_PAYLOAD, full))
+        arrays, rows, snapshots, snapshot_of, _ = snapshot_rows(payloads)
+        sizes = np.fromiter((b.receivers.size for b in full), dtype=np.int64, count=count)
+        source_of = np.repeat(np.arange(count), sizes)
+        senders = np.fromiter(map(_SENDER, full), dtype=np.int64, count=count)[source_of]
+        made_in = np.fromiter(map(_ROUND, payloads), dtype=np.int64, count=count)
+        return cls(
+            [],
+            np.concatenate([b.receivers for b in full]).astype(np.int64, copy=False),
+            senders,
+            np.concatenate([b.arrivals_s for b in full]),
+            made_in[source_of],
+            arrays,
+            rows[source_of],
+            snapshots,
+            snapshot_of[source_of],
+            senders,
+            full,
+            source_of,
+        )
+
+
+_PAYLOAD = operator.attrgetter("payload")
+_SENDER_SENT = operator.attrgetter("sender", "sent_s")
 
 
 @dataclass(frozen=True, slots=True)

@@ -37,7 +37,7 @@ from edcbba.messages import (
 from edcbba.outcome import AgentClock, RoundLog, RunContext, RunLog, Sent, Termination
 from edcbba.protocols import Observation, Send
 from edcbba.protocols.features import NoEvidence, NoPruning, SyncFeatures
-from edcbba.sync_bulk import BulkArrivals, RowHashes, apply_broadcasts
+from edcbba.sync_bulk import BulkArrivals, RowHashes, apply_broadcasts, split_broadcasts
 from netsim import Delivery
 
 __all__ = ["SyncMonitor", "apply_arrived", "build_timed", "run_sync"]
@@ -157,11 +157,13 @@ class _Heard:
 
     stale: np.ndarray
     digests: Sequence[Sequence[DigestMessage]]
-    causes: list[list[Delivery]] | None
+    #: Per agent, the messages that changed it (deliveries, or the broadcasts of a round
+    #: read whole: each has its ``sender`` and ``payload``), where the pruning asks.
+    causes: list[list] | None
     dirty: np.ndarray
     full: Sequence[Sequence[Delivery]]
     arrived: Sequence[Sequence[Delivery]]
-    #: ``full`` as arrays (None: no full message arrived, or whole broadcasts were read).
+    #: ``full`` as arrays (None: no full message arrived, or the broadcasts were read plain).
     states: DeliveredStates | None = None
 
 
@@ -190,11 +192,21 @@ def _consensus_phase(
             np.zeros(n_agents, dtype=bool), empty, causes, np.ones(n_agents, bool), no_full,
             [[] for _ in range(n_agents)],
         )  # fmt: skip
-    if bulk is not None:
+    nothing: list[Sequence[Delivery]] = [()] * n_agents
+    if bulk is not None and bulk.plain:
         heard_digests, dirty = apply_broadcasts(team, bulk.take(), bulk)
-        nothing: list[Sequence[Delivery]] = [()] * n_agents
         stale = np.zeros(n_agents, dtype=bool)
         return _Heard(stale, heard_digests, None, dirty, nothing, nothing)
+    if bulk is not None:
+        # The deliveries' arrays made of whole broadcasts: the same deliveries, each
+        # receiver's in the same order, with no `Delivery` made but the causes.
+        broadcasts = bulk.take()
+        digests, full_broadcasts = split_broadcasts(broadcasts, n_agents)
+        features.pruning.heard_broadcasts(broadcasts)
+        states = DeliveredStates.of_broadcasts(full_broadcasts)
+        stale = features.evidence.stale(states, n_agents, features.break_ties)
+        moved = apply_compiled(team, states, causes, features.break_ties, hashes)
+        return _Heard(stale, digests, causes, moved, nothing, nothing, states)
     arrived = [radio.take_arrived() for radio in ctx.radios]
     if absent is not None:
         arrived = [[] if absent[i] else a for i, a in enumerate(arrived)]
@@ -222,14 +234,15 @@ def _consensus_phase(
 def apply_compiled(
     team: TeamState,
     states: DeliveredStates | None,
-    causes: list[list[Delivery]] | None = None,
+    causes: list[list] | None = None,
     break_ties: bool = False,
     hashes: RowHashes | None = None,
 ) -> np.ndarray:
     """`apply_arrived` in one compiled loop (`consensus_kernel.apply_pairs`), the same result.
 
     With ``hashes`` (the team's row hashes, up to date), a message whose (y, z) row
-    equals its receiver's is recognised by hash and only merges timestamps.
+    equals its receiver's is recognised by hash and only merges timestamps. ``causes``:
+    per agent, the messages that changed it are appended (`DeliveredStates.carried`).
 
     Returns:
         Per agent: do its winning bids or winners differ from before?
@@ -241,9 +254,10 @@ def apply_compiled(
                                  states.received_s, states.arrays, break_ties,
                                  compared)  # fmt: skip
     if causes is not None:
-        for n in np.flatnonzero(touched).tolist():
-            delivery = states.deliveries[n]
-            causes[delivery.receiver].append(delivery)
+        pairs = np.flatnonzero(touched)
+        receivers = states.receivers[pairs].tolist()
+        for receiver, message in zip(receivers, states.carried(pairs), strict=True):
+            causes[receiver].append(message)
     return moved
 
 
@@ -479,23 +493,25 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
 
 
 def _bulk_reader(ctx: RunContext, features: SyncFeatures) -> BulkArrivals | None:
-    """Whole broadcasts, where the medium offers them and the protocol needs no delivery.
+    """Whole broadcasts, where the medium offers them and no agent is timed.
 
-    Stale evidence, relay pruning and overhearing read each delivery, and the tie-break
-    is numpy's only; plain CBBA and ED-CBBA read only the states. A run that times its
-    agents (``ctx.clock``) computes them one by one, so it reads deliveries.
+    Plain CBBA and ED-CBBA read only the states (`apply_broadcasts`); a protocol with
+    stale evidence, relay pruning, overhearing or the tie-break reads each delivery, and
+    gets the deliveries' arrays made of the broadcasts. A run that times its agents
+    (``ctx.clock``) computes them one by one, so it reads deliveries.
     """
+    if ctx.clock is not None or ctx.broadcasts is None:
+        return None
+    take = ctx.broadcasts()
+    if take is None:
+        return None
     plain = (
-        ctx.clock is None and
         type(features.evidence) is NoEvidence
         and type(features.pruning) is NoPruning
         and not features.overhears
         and not features.break_ties
     )
-    if not plain or ctx.broadcasts is None:
-        return None
-    take = ctx.broadcasts()
-    return None if take is None else BulkArrivals.start(take, ctx.team)
+    return BulkArrivals.start(take, ctx.team, plain)
 
 
 def run_sync(ctx: RunContext) -> RunLog:

@@ -25,7 +25,7 @@ from edcbba.core.state import TeamState
 from edcbba.messages import DigestMessage, StateMessage, row_digests
 from netsim import Broadcast
 
-__all__ = ["BulkArrivals", "RowHashes", "apply_broadcasts"]
+__all__ = ["BulkArrivals", "RowHashes", "apply_broadcasts", "split_broadcasts"]
 
 #: Snapshots whose row hashes are kept (a message is applied within a round or two).
 KEPT_SNAPSHOTS = 4
@@ -82,20 +82,26 @@ class BulkArrivals(RowHashes):
         take: the medium's function returning the broadcasts delivered since its last call.
         in_flight: the medium's count of broadcasts not yet handed out, where it tells.
         quiet: the quiet rounds put off (`QuietRounds`), if any.
+        plain: the protocol reads only the states (`apply_broadcasts`); else it reads
+            each delivery (stale evidence, relay pruning, overhearing, the tie-break),
+            and the driver makes the deliveries' arrays of the broadcasts instead.
     """
 
     take: Callable[[], list[Broadcast]] | None = None
     in_flight: Callable[[], int] | None = None
     quiet: QuietRounds | None = None
+    plain: bool = True
 
     @classmethod
-    def start(cls, take: Callable[[], list[Broadcast]], team: TeamState) -> BulkArrivals:
+    def start(
+        cls, take: Callable[[], list[Broadcast]], team: TeamState, plain: bool = True
+    ) -> BulkArrivals:
         """Hash every row of the team once."""
         rows = np.arange(len(team.agents))
         # The medium's count of broadcasts not yet handed out, where it tells.
         in_flight = getattr(getattr(take, "__self__", None), "broadcasts_in_flight", None)
         digests = row_digests(team.winning_bids, team.winners, rows)
-        return cls(digests, take=take, in_flight=in_flight)
+        return cls(digests, take=take, in_flight=in_flight, plain=plain)
 
     def flush(self, team: TeamState) -> None:
         """Bring the team's timestamps up to date after quiet rounds (`QuietRounds`)."""
@@ -123,16 +129,7 @@ def apply_broadcasts(
         whether its winning bids or winners differ from before the round.
     """
     n_agents = len(team.agents)
-    digests: list[Sequence[DigestMessage]] = [()] * n_agents
-    full = []
-    for b in broadcasts:
-        if isinstance(b.payload, StateMessage):
-            full.append(b)
-        elif isinstance(b.payload, DigestMessage):
-            for receiver in b.receivers.tolist():
-                if not digests[receiver]:
-                    digests[receiver] = []
-                digests[receiver].append(b.payload)
+    digests, full = split_broadcasts(broadcasts, n_agents)
     if not full:
         return digests, np.zeros(n_agents, dtype=bool)
     if bulk.quiet is not None and bulk.quiet.repeats(full, bulk, heard_digests=digests):
@@ -171,6 +168,23 @@ def apply_broadcasts(
         team, receivers, senders, arrivals_s, bulk.digests, sender_hash, distinct, pair_group
     )
     return digests, moved
+
+
+def split_broadcasts(
+    broadcasts: Sequence[Broadcast], n_agents: int
+) -> tuple[list[Sequence[DigestMessage]], list[Broadcast]]:
+    """Per agent, the digest beacons it heard (in the order delivered); the full messages."""
+    digests: list[Sequence[DigestMessage]] = [()] * n_agents
+    full = []
+    for b in broadcasts:
+        if isinstance(b.payload, StateMessage):
+            full.append(b)
+        elif isinstance(b.payload, DigestMessage):
+            for receiver in b.receivers.tolist():
+                if not digests[receiver]:
+                    digests[receiver] = []
+                digests[receiver].append(b.payload)
+    return digests, full
 
 
 def _quiet_round(

@@ -123,6 +123,9 @@ class NoPruning:
     def heard(self, arrived: Sequence[Sequence]) -> None:
         """Everything that arrived this round: not tracked."""
 
+    def heard_broadcasts(self, broadcasts: Sequence) -> None:
+        """`heard`, from the round's whole broadcasts (`netsim.Broadcast`)."""
+
     def causes(self, n_agents: int) -> list[list] | None:
         """A list to collect, per agent, the deliveries that changed it; not wanted."""
         return None
@@ -155,6 +158,10 @@ class RelayPruning(NoPruning):
     def heard(self, arrived: Sequence[Sequence]) -> None:  # noqa: D102
         for i, deliveries in enumerate(arrived):
             self.heard_from[i, [d.sender for d in deliveries]] = True
+
+    def heard_broadcasts(self, broadcasts: Sequence) -> None:  # noqa: D102
+        for b in broadcasts:
+            self.heard_from[b.receivers, b.sender] = True
 
     def causes(self, n_agents: int) -> list[list]:  # noqa: D102
         return [[] for _ in range(n_agents)]

@@ -28,14 +28,16 @@ channel: {{range_m: {range_m}, loss: {loss}}}
 """
 
 
-def _both(monkeypatch, text):
+def _both(monkeypatch, text, reader="apply_broadcasts"):
+    """The run on whole broadcasts (read by ``reader`` of `edcbba.sync`), and on deliveries."""
     import edcbba.sync as sync
 
     spec = expand(parse_scenario(text))[0]
     calls = []
-    real = sync.apply_broadcasts
+    owner = sync.DeliveredStates if reader == "of_broadcasts" else sync
+    real = getattr(owner, reader)
     with monkeypatch.context() as m:
-        m.setattr(sync, "apply_broadcasts", lambda *a, **k: calls.append(1) or real(*a, **k))
+        m.setattr(owner, reader, lambda *a, **k: calls.append(1) or real(*a, **k))
         bulk = simulate(spec)
     assert calls, "the run did not read whole broadcasts"
     with monkeypatch.context() as m:
@@ -81,6 +83,58 @@ def test_whole_broadcasts_under_loss_and_motion(monkeypatch, protocol):
     bulk, plain = _both(monkeypatch, text)
     _same(bulk, plain)
     assert bulk.channel["drops_loss"] > 0
+
+
+@pytest.mark.parametrize(
+    "protocol",
+    ["ed-cbba-stale", "ed-cbba-heartbeat(period_rounds=3)", "ed-cbba-digest",
+     "ed-cbba-digest(prune_relays=False)"],
+)  # fmt: skip
+@pytest.mark.parametrize(
+    ("seed", "agents", "placement", "range_m", "loss"),
+    [(1, 30, "chained, link_range_m: 10", 10, "{model: none}"),
+     (2, 20, "uniform", 30, "{model: bernoulli, p: 0.3}"),
+     (3, 25, "chained, link_range_m: 10", 15, "{model: gilbert_elliott, p_good_to_bad: 0.1}")],
+)  # fmt: skip
+def test_deliveries_made_of_whole_broadcasts_give_the_runs_of_the_radios_deliveries(
+    monkeypatch, protocol, seed, agents, placement, range_m, loss
+):
+    """Stale evidence, relay pruning, overhearing and the tie-break read each delivery:
+    their arrays made of the round's broadcasts (`DeliveredStates.of_broadcasts`) give
+    the run that the radios' deliveries give. The heartbeat reads only the states."""
+    text = WORLD.format(seed=seed, side=2 * agents, agents=agents, tasks=2 * agents,
+                        placement=placement, range_m=range_m, k=3, protocol=protocol,
+                        loss=loss, mobility="")  # fmt: skip
+    plain_reader = protocol.startswith("ed-cbba-heartbeat")
+    reader = "apply_broadcasts" if plain_reader else "of_broadcasts"
+    bulk, plain = _both(monkeypatch, text, reader=reader)
+    _same(bulk, plain)
+    assert bulk.log.total.broadcasts > 0
+    if "digest" in protocol:
+        assert bulk.log.total.digests > 0
+
+
+def test_relay_pruning_sees_the_same_causes_from_whole_broadcasts(monkeypatch):
+    """Each round, per agent, the messages that changed it (sender, round made) are
+    the same whether the round's deliveries were the radios' or made of broadcasts."""
+    import edcbba.protocols.features as features
+
+    seen = []
+    real = features.covered_relays
+
+    def covered_relays(team, changed, last_bids, last_winners, causes, heard):
+        seen.append([sorted((m.sender, m.payload.round_index) for m in got) for got in causes])
+        return real(team, changed, last_bids, last_winners, causes, heard)
+
+    monkeypatch.setattr(features, "covered_relays", covered_relays)
+    text = WORLD.format(seed=8, side=60, agents=30, tasks=60, placement="chained, link_range_m: 10",
+                        range_m=10, k=3, protocol="ed-cbba-digest",
+                        loss="{model: bernoulli, p: 0.2}", mobility="")  # fmt: skip
+    bulk, plain = _both(monkeypatch, text, reader="of_broadcasts")
+    _same(bulk, plain)
+    half = len(seen) // 2
+    assert half > 10 and seen[:half] == seen[half:]
+    assert sum(len(got) for causes in seen[:half] for got in causes) > 100
 
 
 @pytest.mark.parametrize(("agents", "placement"), [(60, "chained, link_range_m: 10"),
