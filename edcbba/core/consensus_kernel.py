@@ -394,11 +394,23 @@ def would_change_rows(receivers, senders, view, view_rows, message, message_rows
 
     Pair b: would ``receivers[b]``, holding row ``view_rows[b]`` of ``view`` (y, z, s),
     change its winners or bids on the message of ``senders[b]``, row
-    ``message_rows[b]`` of ``message``? It stops at the first entry that would.
+    ``message_rows[b]`` of ``message``? It stops at the first entry that would. The
+    pairs are independent: at least `edcbba.core.threads.THREADED_CELLS` pair-task
+    cells are split into ranges over the cores.
     """
-    return _would_change(receivers, senders, *view, view_rows, *message, message_rows,
-                         break_ties, _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER,
-                         UPDATE, RESET)  # fmt: skip
+
+    def run(part):
+        """The loop on pairs ``part`` (a slice)."""
+        return _would_change(receivers[part], senders[part], *view, view_rows[part], *message,
+                             message_rows[part], break_ties, _TABLE, NO_WINNER, SENDER,
+                             RECEIVER, NOBODY, OTHER, UPDATE, RESET)  # fmt: skip
+
+    count = threads.threads_for(receivers.size * view[0].shape[1])
+    if count == 1:
+        return run(slice(None))
+    cuts = np.linspace(0, receivers.size, count + 1).astype(np.int64).tolist()
+    parts = [slice(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+    return np.concatenate(threads.map_parts(run, parts, count))
 
 
 @numba.njit(cache=True, nogil=True)

@@ -222,13 +222,19 @@ def test_deliveries_in_one_loop_equal_the_numpy_steps(
     assert moved.any() and any(causes_plain)
 
 
+@pytest.mark.parametrize("threads", [1, 3])
 @pytest.mark.parametrize("break_ties", [False, True])
 @pytest.mark.parametrize("seed", range(10))
-def test_would_change_rows_is_would_change(seed, break_ties):
+def test_would_change_rows_is_would_change(seed, break_ties, threads, monkeypatch):
     """The compiled test on stacked rows against `consensus.would_change` on gathered
-    ones; few values, so that equal stamps (the tie-break's cases) are common."""
+    ones; few values, so that equal stamps (the tie-break's cases) are common. With
+    ``threads`` 3 the pairs are split into 3 ranges, one thread each."""
+    from edcbba.core import threads as core_threads
     from edcbba.core.consensus import would_change
     from edcbba.core.consensus_kernel import would_change_rows
+
+    monkeypatch.setattr(core_threads, "THREADED_CELLS", 1 if threads > 1 else 1 << 60)
+    monkeypatch.setattr(core_threads, "usable_cores", lambda: threads)
 
     rng = np.random.default_rng(3000 + seed)
     n_agents, n_tasks, n_pairs = 8, 30, 200
