@@ -199,7 +199,7 @@ def _consensus_phase(
         return _Heard(stale, heard_digests, None, dirty, nothing, nothing)
     if bulk is not None:
         # The deliveries' arrays made of whole broadcasts: the same deliveries, each
-        # receiver's in the same order, with no `Delivery` made but the causes.
+        # receiver's in the same order, with no `Delivery` made.
         broadcasts = bulk.take()
         digests, full_broadcasts = split_broadcasts(broadcasts, n_agents)
         features.pruning.heard_broadcasts(broadcasts)
