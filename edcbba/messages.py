@@ -207,6 +207,10 @@ _ROUND = operator.attrgetter("round_index")
 class DeliveredStates:
     """A round's full messages as arrays, one entry per delivery, for the compiled loops.
 
+    The entries go receiver by receiver (`of`) or broadcast by broadcast
+    (`of_broadcasts`); either way each receiver's are in the order it applies them,
+    which is all the loops read.
+
     Attributes:
         deliveries: the deliveries, receiver by receiver, each receiver's in order.
         receivers, senders: (B,) who received and who sent each one.
