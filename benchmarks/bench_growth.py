@@ -9,7 +9,7 @@ the median of 5 runs, since t(50) is a tenth of a second). A second table holds 
 and varies N_t (CBBA): memory against the tasks. Usage:
 python benchmarks/bench_growth.py [--agents 25 50 100 200 400 1000] [--protocols cbba ...]
     [--digest-up-to 1000] [--repeats 5] [--tasks-at 100 --tasks 100 200 400 800 1600]
-The default takes about 15 minutes on 2 cores (N_a = 1000: about 2 min for CBBA and for
+The default takes about 11 minutes on 2 cores (N_a = 1000: about 2 min for CBBA and for
 ED-CBBA, 3 min for ed-cbba-digest).
 """
 
