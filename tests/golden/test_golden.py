@@ -2,6 +2,11 @@
 
 A failure here means the numbers a study would print have changed. If that is
 intended, regenerate with ``python -m tests.golden.regenerate`` and review the diff.
+
+Every count, index, flag and name must be equal. A float may differ in its last bits
+from one machine to another, and nowhere else: numpy's ``exp`` takes another path on
+a CPU with AVX-512 than on one with AVX2 only, and the two can round differently. So
+floats are compared to 1e-12, relative: a change to the algorithm moves far more.
 """
 
 from __future__ import annotations
@@ -18,8 +23,10 @@ HERE = Path(__file__).parent
 
 
 def _same(a, b) -> bool:
-    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
-        return True
+    if isinstance(a, float) and isinstance(b, float):
+        if math.isnan(a) or math.isnan(b):
+            return math.isnan(a) and math.isnan(b)
+        return math.isclose(a, b, rel_tol=1e-12, abs_tol=0.0)
     return type(a) is type(b) and a == b
 
 
