@@ -138,12 +138,14 @@ class Dcf(Mac):
     The slot counter is frozen while the medium is busy and resumed after a new
     DIFS of idle medium; no ACK, no retry, no EIFS, and the window never doubles.
 
-    Backoff timers are kept per node (when each ends, and the SimPy event id it takes),
-    not as one SimPy timeout each: most are frozen by the next frame before they end.
-    A timer takes its event id from the environment's counter when it is set, as a
-    timeout would, and only the earliest running one is put in SimPy's queue, under
-    that time and id; so every backoff ends at the place in SimPy's order its own
-    timeout would have had, ties in the same slot included.
+    Every backoff timer takes its event id from the environment's counter when it is
+    set, as a timeout would, and is put in SimPy's queue under that time and id. A
+    timer set alone (a new access, a post-backoff) is queued at once. The timers of the
+    nodes that resume together after a frame are kept here instead, most of them being
+    frozen by the next frame before they end, and only the first still running is
+    queued whenever it comes before every queued one. So every backoff ends at the
+    place in SimPy's order its own timeout would have had, ties in the same slot
+    included.
     """
 
     #: True: every timer in SimPy's queue from when it is set, as one SimPy timeout per
