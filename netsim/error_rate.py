@@ -51,6 +51,7 @@ __all__ = [
     "chunk_success",
     "chunk_success_one",
     "models_for",
+    "packed_tables",
 ]
 
 
@@ -331,6 +332,21 @@ def _table_one(mode: Mode, snr: float, nbits: int) -> float:
     if size != ref:
         e = -math.expm1(size / ref * math.log1p(-e))
     return 1.0 if e < 1e-5 else 1.0 - e
+
+
+def packed_tables(*modes: Mode) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The AWGN tables of `modes` (each with a table), for compiled lookups.
+
+    Returns:
+        The grids (dB) and PERs of every mode's 32-byte then 1458-byte table, one after
+        the other in two flat arrays, and the offsets of each table in them (table
+        ``2 k + j`` of mode ``k`` spans ``offsets[2 k + j]:offsets[2 k + j + 1]``).
+    """
+    parts = [_TABLES[mode.table, ref] for mode in modes for ref in (32, 1458)]
+    offsets = np.cumsum([0] + [grid.size for grid, _ in parts])
+    grids = np.concatenate([grid for grid, _ in parts]).astype(float)
+    pers = np.concatenate([per for _, per in parts]).astype(float)
+    return grids, pers, offsets.astype(np.int64)
 
 
 def chunk_success_one(model: str, mode: Mode, snr: float, nbits: int) -> float:

@@ -59,6 +59,8 @@ class Frame:
         pending: sinr with an error model: the nodes where it still contends for
             preamble detection.
         detect_at: sinr with an error model: when its detection window ends.
+        slot: sinr with an error model, compiled: its row of the slot tables
+            (`netsim.reception_kernel`).
     """
 
     __slots__ = (
@@ -75,6 +77,7 @@ class Frame:
         "power",
         "sender",
         "sensed",
+        "slot",
         "start_s",
         "status",
     )

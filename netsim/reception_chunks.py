@@ -46,7 +46,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from netsim.error_rate import MODES, certain_above, chunk_success, chunk_success_one
+from netsim import reception_kernel as kernel
+from netsim.error_rate import (
+    MODES,
+    certain_above,
+    chunk_success,
+    chunk_success_one,
+    packed_tables,
+)
 from netsim.phy import Fading, db_to_linear, dbm_to_mw
 from netsim.radio import COLLISION, HALF_DUPLEX, SINR
 from netsim.reception import RECEPTIONS, Frame, Reception, SinrReception
@@ -90,7 +97,20 @@ def reception_class(config: ChannelConfig) -> type[Reception]:
 
 
 class ChunkedSinrReception(SinrReception):
-    """The ``sinr`` level decided by an error-rate model over constant-SINR chunks."""
+    """The ``sinr`` level decided by an error-rate model over constant-SINR chunks.
+
+    A static channel with ns-3's AWGN tables, without capture, nearest-first arrival,
+    a lock SINR, LR-WPAN's chunk rule or a Tx-to-Rx turnaround (the Wi-Fi presets),
+    runs its frames' starts and ends as compiled loops (`netsim.reception_kernel`);
+    every other configuration, and every one when `reference` is set, runs the numpy
+    code below.
+
+    Attributes:
+        reference: Class flag: the numpy code for every configuration (the compiled
+            loops are tested against it).
+    """
+
+    reference = False
 
     def __init__(
         self,
@@ -139,6 +159,84 @@ class ChunkedSinrReception(SinrReception):
         # every frame it sends (`_sender_row`), until it moves.
         self._static = type(self._fading) is Fading
         self._static_rows: dict[int, tuple[np.ndarray, ...]] = {}
+        self._state: tuple[np.ndarray, ...] | None = None
+        if self._compiles():
+            self._compiled_state()
+
+    def _compiles(self) -> bool:
+        """Whether this configuration's frames run in `netsim.reception_kernel`."""
+        tables = self.mode.table is not None and (
+            not self.ofdm or self.header_mode.table is not None
+        )
+        return (
+            not self.reference
+            and self.model == "table"
+            and tables
+            and self._static
+            and self.capture is None
+            and not self.nearest_first
+            and self.lock_snr is None
+            and not self.chunks_at_starts
+            and not self.cca_locked
+            and self.deaf_s == 0.0
+        )
+
+    def _compiled_state(self, capacity: int = 8) -> None:
+        """The receivers' state, the slot tables and the parameters of the kernel."""
+        n = self.n
+        fl = np.zeros((5, n))
+        nb = np.zeros((3, n), dtype=bool)
+        # The same state under its usual names (views).
+        self.interference = fl[kernel.INTF]
+        self.lock_sig = fl[kernel.LOCK_SIG]
+        self.lock_start = fl[kernel.LOCK_START]
+        self.chunk_start = fl[kernel.CHUNK_START]
+        self.log_success = fl[kernel.LOG_SUCCESS]
+        self.locked = nb[kernel.LOCKED]
+        self.lock_ok = nb[kernel.LOCK_OK]
+        self.transmitting = nb[kernel.TRANSMITTING]
+        par = np.zeros(11)
+        par[kernel.NOISE] = self.thresholds.noise_mw
+        par[kernel.PD_SNR] = self.pd_snr
+        par[kernel.CERTAIN] = self.certain_snr
+        par[kernel.PAYLOAD_FROM] = self.payload_offset_s
+        par[kernel.HEADER_FROM] = self.payload_offset_s - OFDM_SIGNAL_S
+        par[kernel.RATE] = self.mode.rate_bps
+        par[kernel.HEADER_RATE] = self.header_mode.rate_bps
+        par[kernel.OFDM] = self.ofdm
+        par[kernel.DETECTION] = self.detection
+        par[kernel.HALF_DUPLEX] = self.half_duplex
+        par[kernel.DETECTION_WINDOW] = DETECTION_WINDOW_S
+        grid, per, offsets = packed_tables(self.mode, self.header_mode)
+        self._state = (fl, nb, self.lock_reason, par, grid, per, offsets, *self._slots(capacity))
+        self._free = list(range(capacity - 1, -1, -1))
+
+    def _slots(self, capacity: int) -> tuple[np.ndarray, ...]:
+        """Empty slot tables for `capacity` frames on the air."""
+        n = self.n
+        return (
+            np.zeros((capacity, n), dtype=np.int8),  # status
+            np.zeros((capacity, n)),  # power
+            np.zeros((capacity, n), dtype=bool),  # lockable
+            np.zeros((capacity, n), dtype=bool),  # pending
+            np.zeros(capacity),  # start time
+            np.zeros(capacity),  # end of the detection window
+            np.zeros(capacity, dtype=np.int64),  # the frames on the air, in start order
+            np.zeros(capacity, dtype=np.int64),  # those in their window, in start order
+            np.zeros(2, dtype=np.int64),  # how many of each
+        )
+
+    def _grow(self) -> None:
+        """Twice the slots: the tables copied, the new slots free."""
+        assert self._state is not None
+        head, old = self._state[:7], self._state[7:]
+        capacity = old[0].shape[0]
+        new = self._slots(2 * capacity)
+        for table, rows in zip(new[:-1], old[:-1], strict=True):
+            table[:capacity] = rows
+        new[-1][:] = old[-1]
+        self._state = head + new
+        self._free = list(range(2 * capacity - 1, capacity - 1, -1))
 
     # Links: who is in range -------------------------------------------------------
 
@@ -190,7 +288,9 @@ class ChunkedSinrReception(SinrReception):
             if np.any(bits > 0):
                 with np.errstate(divide="ignore"):
                     success = chunk_success(self.model, self.header_mode, snr, bits)
-                    total = total + np.log(success)
+                    # A chunk without a bit of this part costs nothing (a table
+                    # model would price it as one byte).
+                    total = total + np.where(bits > 0, np.log(success), 0.0)
         overlap = np.clip(rel_end - np.maximum(rel_begin, payload_from), 0.0, None)
         # ns-3: whole bits in an OFDM chunk, and a started bit counts in LR-WPAN.
         if self.ofdm:
@@ -199,7 +299,8 @@ class ChunkedSinrReception(SinrReception):
             bits = np.ceil(overlap * self.mode.rate_bps - 1e-6)
         if np.any(bits > 0):
             with np.errstate(divide="ignore"):
-                total = total + np.log(chunk_success(self.model, self.mode, snr, bits))
+                success = chunk_success(self.model, self.mode, snr, bits)
+                total = total + np.where(bits > 0, np.log(success), 0.0)
         return total
 
     # Events -----------------------------------------------------------------------
@@ -310,6 +411,35 @@ class ChunkedSinrReception(SinrReception):
 
     def start(self, frame: Frame) -> None:
         """The frame starts: chunks close, then it contends, locks or is only interference."""
+        state = self._state
+        if state is None:
+            self._start_reference(frame)
+            return
+        a = frame.sender
+        row = self._static_rows.get(a)
+        if row is None:
+            row = self._sender_row(a)
+        power, touched, template, reach, detect = row
+        if not self._free:
+            self._grow()
+            state = self._state
+        slot = self._free.pop()
+        kernel.start(a, frame.start_s, slot, power, template, reach, touched, *state)
+        frame.slot = slot
+        frame.power = power
+        frame.detect = detect
+
+    def end(self, frame: Frame) -> np.ndarray:
+        """The frame ends: its receivers draw against the product of its chunks."""
+        state = self._state
+        if state is None:
+            return self._end_reference(frame)
+        draws = self._error_rngs[frame.sender].random(self.n)
+        ok, frame.status = kernel.end(frame.sender, frame.end_s, frame.slot, draws, *state)
+        self._free.append(frame.slot)
+        return ok
+
+    def _start_reference(self, frame: Frame) -> None:
         now = frame.start_s
         a = frame.sender
         static = self._static_rows.get(a) if self._static else None
@@ -428,8 +558,7 @@ class ChunkedSinrReception(SinrReception):
             old.status[lost] = COLLISION
         self.locked[switch] = False
 
-    def end(self, frame: Frame) -> np.ndarray:
-        """The frame ends: its receivers draw against the product of its chunks."""
+    def _end_reference(self, frame: Frame) -> np.ndarray:
         now = frame.end_s
         self._resolve(now)
         self._close_chunks(now, frame.lockable if self.chunks_at_starts else frame.power > 0.0)

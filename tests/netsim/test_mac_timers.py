@@ -6,55 +6,13 @@ set, as one SimPy timeout per timer did; every frame's outcome at every node mus
 the same either way.
 """
 
-import math
-
 import numpy as np
 import pytest
-import simpy
 
-from netsim import Medium, channel_config_from_mapping
 from netsim.mac import Dcf
-from netsim.trace import FrameTrace
+from tests.netsim.conftest import frame_trace as _trace
 
 WIFI = {"preset": "wifi-6mbps"}
-
-
-def _trace(mapping, n, spread, traffic, sim_s, seed):
-    """Every frame's row of a run, and the medium's counters."""
-    config = channel_config_from_mapping(mapping)
-    rng = np.random.default_rng(seed)
-    side = config.range_m * math.sqrt(math.pi * n / 10.0) if spread else 5.0
-    env = simpy.Environment()
-    trace = FrameTrace(n)
-    medium = Medium(
-        env, config, rng.uniform(0.0, side, (n, 2)), np.random.default_rng(seed), observer=trace
-    )
-    traffic_rng = np.random.default_rng(seed + 1)
-
-    def saturated(node):
-        radio = medium.radio(node)
-        while True:
-            radio.send(node, 100)
-            yield radio.when_idle()
-
-    def rounds():  # every node at the same instant, as the agents' sync rounds send
-        while True:
-            for node in range(n):
-                medium.radio(node).send(node, 100)
-            yield env.timeout(0.01)
-
-    def poisson():
-        while True:
-            yield env.timeout(traffic_rng.exponential(1.0 / (50.0 * n)))
-            medium.radio(int(traffic_rng.integers(n))).send(None, 100)
-
-    if traffic == "saturated":
-        for node in range(n):
-            env.process(saturated(node))
-    else:
-        env.process(rounds() if traffic == "rounds" else poisson())
-    env.run(until=sim_s)
-    return trace.records(), medium.counts()
 
 
 CASES = [

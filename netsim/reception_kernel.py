@@ -1,0 +1,284 @@
+"""`netsim.reception_chunks.ChunkedSinrReception`'s frame start and end as compiled loops.
+
+The error-rate reception of a static channel with ns-3's AWGN tables (the Wi-Fi
+presets): the same rules as the numpy code of `ChunkedSinrReception`, node by node in
+the same order, over the nodes a frame reaches. Each frame on the air has a slot, a
+row of the slot tables (its status, powers, locks, pending detections); `start` and
+`end` read and write those and the receivers' state in place. The frames on the air
+and those in their detection window are kept as slot lists in start order.
+
+A chunk's success is `netsim.error_rate.chunk_success_one`'s table lookup, in the same
+operations (``math`` in both). The numpy code evaluates more than ``_FEW`` chunks at
+once with numpy's vector functions and `numpy.interp`, which can round the last bit
+of a probability differently; a frame's outcome differs only if its error draw falls
+within that bit. Compiled by numba on first use, cached next to this file.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+__all__ = ["end", "start"]
+
+# Rows of the receivers' float state.
+INTF, LOCK_SIG, LOCK_START, CHUNK_START, LOG_SUCCESS = range(5)
+# Rows of the receivers' flags.
+LOCKED, LOCK_OK, TRANSMITTING = range(3)
+# Entries of the parameters.
+NOISE, PD_SNR, CERTAIN, PAYLOAD_FROM, HEADER_FROM, RATE, HEADER_RATE, OFDM, DETECTION, \
+    HALF_DUPLEX, DETECTION_WINDOW = range(11)  # fmt: skip
+# Entries of the counts.
+N_AIR, N_PENDING = range(2)
+
+# Reason codes (`netsim.radio`).
+_HALF_DUPLEX, _COLLISION, _SINR = 3, 4, 5
+_SIZE_THRESHOLD_BYTES = 400
+
+
+@numba.njit(cache=True, nogil=True)
+def _table_success(grid, per, off, k, snr, nbits):
+    """`netsim.error_rate._table_one` on table pair `k` (0: payload, 1: header)."""
+    size = max(1, nbits // 8)
+    if snr > 0.0:
+        snr_db = math.floor(100.0 * 10.0 * math.log10(snr) + 0.5) / 100.0
+    else:
+        snr_db = -math.inf
+    ref = 32 if size < _SIZE_THRESHOLD_BYTES else 1458
+    t = 2 * k + (0 if ref == 32 else 1)
+    lo = off[t]
+    hi = off[t + 1]
+    if snr_db < grid[lo]:
+        return 0.0
+    if snr_db >= grid[hi - 1]:
+        return 1.0
+    # bisect_right(grid, snr_db) - 1
+    a = lo
+    b = hi
+    while a < b:
+        mid = (a + b) // 2
+        if snr_db < grid[mid]:
+            b = mid
+        else:
+            a = mid + 1
+    i = a - 1
+    e = per[i] + (snr_db - grid[i]) * (per[i + 1] - per[i]) / (grid[i + 1] - grid[i])
+    if e >= 1.0:
+        return 0.0
+    if size != ref:
+        e = -math.expm1(size / ref * math.log1p(-e))
+    return 1.0 if e < 1e-5 else 1.0 - e
+
+
+@numba.njit(cache=True, nogil=True)
+def _log(p):
+    return math.log(p) if p > 0.0 else -math.inf
+
+
+@numba.njit(cache=True, nogil=True)
+def _chunk_log(snr, begin_s, start_s, now, par, grid, per, off):
+    """`ChunkedSinrReception._log_success_few` of one chunk."""
+    begin = begin_s - start_s
+    end = now - start_s
+    payload_from = par[PAYLOAD_FROM]
+    total = 0.0
+    ofdm = par[OFDM] != 0.0
+    if ofdm and begin < payload_from:
+        overlap = min(end, payload_from) - max(begin, par[HEADER_FROM])
+        bits = int(overlap * par[HEADER_RATE] + 1e-6) if overlap > 0.0 else 0
+        if bits > 0:
+            total += _log(_table_success(grid, per, off, 1, snr, bits))
+    overlap = end - max(begin, payload_from)
+    if overlap > 0.0:
+        if ofdm:
+            bits = int(overlap * par[RATE] + 1e-6)
+        else:
+            bits = math.ceil(overlap * par[RATE] - 1e-6)
+        if bits > 0:
+            total += _log(_table_success(grid, per, off, 0, snr, bits))
+    return total
+
+
+@numba.njit(cache=True, nogil=True)
+def _close_chunks(now, touched, fl, nb, par, grid, per, off):
+    """The interference is about to change where `touched`: locked receptions end a chunk."""
+    noise = par[NOISE]
+    certain = par[CERTAIN]
+    for i in range(touched.shape[0]):
+        if not (touched[i] and nb[LOCKED, i] and nb[LOCK_OK, i]):
+            continue
+        sig = fl[LOCK_SIG, i]
+        snr = sig / (noise + max(fl[INTF, i] - sig, 0.0))
+        if snr < certain and fl[LOG_SUCCESS, i] > -math.inf:
+            fl[LOG_SUCCESS, i] += _chunk_log(
+                snr, fl[CHUNK_START, i], fl[LOCK_START, i], now, par, grid, per, off
+            )
+        fl[CHUNK_START, i] = now
+
+
+@numba.njit(cache=True, nogil=True)
+def _lock(s, i, now, fl, nb, st_power, st_start, st_lockable):
+    nb[LOCKED, i] = True
+    nb[LOCK_OK, i] = True
+    fl[LOCK_SIG, i] = st_power[s, i]
+    fl[LOCK_START, i] = st_start[s]
+    fl[CHUNK_START, i] = now
+    fl[LOG_SUCCESS, i] = 0.0
+    st_lockable[s, i] = True
+
+
+@numba.njit(cache=True, nogil=True)
+def _resolve(now, fl, nb, par, st_status, st_power, st_lockable, st_pending, st_start,
+             st_detect, pending, counts):  # fmt: skip
+    """Decide every detection window that ended by `now` (`ChunkedSinrReception._resolve`)."""
+    n = fl.shape[1]
+    noise = par[NOISE]
+    pd_snr = par[PD_SNR]
+    while counts[N_PENDING] > 0 and st_detect[pending[0]] <= now:
+        s = pending[0]
+        left = counts[N_PENDING] - 1
+        for j in range(left):
+            pending[j] = pending[j + 1]
+        counts[N_PENDING] = left
+        at = st_detect[s]
+        for i in range(n):
+            if not st_pending[s, i]:
+                continue
+            st_pending[s, i] = False
+            power = st_power[s, i]
+            snr = power / (noise + max(fl[INTF, i] - power, 0.0))
+            passed = snr >= pd_snr
+            if left:  # frames still in their windows: only the strongest is tested
+                strongest = True
+                for j in range(left):
+                    o = pending[j]
+                    if st_pending[o, i] and power < st_power[o, i]:
+                        strongest = False
+                        break
+                if not strongest:
+                    st_status[s, i] = _COLLISION
+                    continue
+                if not passed:
+                    st_status[s, i] = _SINR
+                    continue
+            elif not passed:
+                st_status[s, i] = _SINR
+                continue
+            _lock(s, i, at, fl, nb, st_power, st_start, st_lockable)
+            for j in range(left):
+                o = pending[j]
+                if st_pending[o, i]:
+                    st_status[o, i] = _COLLISION
+                    st_pending[o, i] = False
+
+
+@numba.njit(cache=True, nogil=True)
+def start(a, now, s, power, template, reach, touched, fl, nb, lock_reason, par, grid, per,
+          off, st_status, st_power, st_lockable, st_pending, st_start, st_detect, on_air,
+          pending, counts):  # fmt: skip
+    """Frame slot `s` from `a` starts at `now` (`ChunkedSinrReception.start`).
+
+    `power`, `template`, `reach` and `touched` are the sender's row
+    (`ChunkedSinrReception._sender_row`).
+    """
+    n = fl.shape[1]
+    _resolve(now, fl, nb, par, st_status, st_power, st_lockable, st_pending, st_start,
+             st_detect, pending, counts)  # fmt: skip
+    _close_chunks(now, touched, fl, nb, par, grid, per, off)
+    half_duplex = par[HALF_DUPLEX] != 0.0
+    if half_duplex:
+        if nb[LOCKED, a] and nb[LOCK_OK, a]:
+            nb[LOCK_OK, a] = False
+            lock_reason[a] = _HALF_DUPLEX
+        for j in range(counts[N_PENDING]):
+            o = pending[j]
+            if st_pending[o, a]:
+                st_pending[o, a] = False
+                st_status[o, a] = _HALF_DUPLEX
+    nb[TRANSMITTING, a] = True
+    detection = par[DETECTION] != 0.0
+    st_start[s] = now
+    for i in range(n):
+        st_status[s, i] = template[i]
+        st_power[s, i] = power[i]
+        st_lockable[s, i] = False
+        st_pending[s, i] = False
+        fl[INTF, i] += power[i]
+        if not reach[i]:
+            continue
+        if half_duplex and nb[TRANSMITTING, i]:
+            st_status[s, i] = _HALF_DUPLEX
+        elif nb[LOCKED, i]:
+            st_status[s, i] = _COLLISION
+        elif detection:
+            st_pending[s, i] = True
+        else:
+            _lock(s, i, now, fl, nb, st_power, st_start, st_lockable)
+    if detection:
+        st_detect[s] = now + par[DETECTION_WINDOW]
+        pending[counts[N_PENDING]] = s
+        counts[N_PENDING] += 1
+    on_air[counts[N_AIR]] = s
+    counts[N_AIR] += 1
+
+
+@numba.njit(cache=True, nogil=True)
+def end(a, now, s, draws, fl, nb, lock_reason, par, grid, per, off, st_status, st_power,
+        st_lockable, st_pending, st_start, st_detect, on_air, pending, counts):  # fmt: skip
+    """Frame slot `s` from `a` ends at `now` (`ChunkedSinrReception.end`).
+
+    Returns:
+        Who received it, and its status at every node (new arrays: the slot is free).
+    """
+    n = fl.shape[1]
+    _resolve(now, fl, nb, par, st_status, st_power, st_lockable, st_pending, st_start,
+             st_detect, pending, counts)  # fmt: skip
+    touched = st_power[s] > 0.0
+    _close_chunks(now, touched, fl, nb, par, grid, per, off)
+    k = counts[N_PENDING]
+    for j in range(k):
+        if pending[j] == s:
+            for m in range(j, k - 1):
+                pending[m] = pending[m + 1]
+            counts[N_PENDING] = k - 1
+            for i in range(n):
+                if st_pending[s, i]:
+                    st_status[s, i] = _SINR
+                    st_pending[s, i] = False
+            break
+    k = counts[N_AIR]
+    for j in range(k):
+        if on_air[j] == s:
+            for m in range(j, k - 1):
+                on_air[m] = on_air[m + 1]
+            counts[N_AIR] = k - 1
+            break
+    nb[TRANSMITTING, a] = False
+    # The sum of the powers still on the air, in their start order (no drift).
+    k = counts[N_AIR]
+    if k == 0:
+        for i in range(n):
+            fl[INTF, i] = 0.0
+    else:
+        first = on_air[0]
+        for i in range(n):
+            fl[INTF, i] = st_power[first, i]
+        for j in range(1, k):
+            o = on_air[j]
+            for i in range(n):
+                fl[INTF, i] += st_power[o, i]
+    ok = np.zeros(n, dtype=np.bool_)
+    status = st_status[s].copy()
+    for i in range(n):
+        if not st_lockable[s, i]:
+            continue
+        if not nb[LOCK_OK, i]:
+            status[i] = lock_reason[i]
+        elif draws[i] >= math.exp(fl[LOG_SUCCESS, i]):
+            status[i] = _SINR
+        else:
+            ok[i] = True
+        nb[LOCKED, i] = False
+    return ok, status

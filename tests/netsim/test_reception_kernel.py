@@ -1,0 +1,74 @@
+"""The compiled error-rate reception against its numpy code, frame by frame.
+
+`netsim.reception_kernel` runs `ChunkedSinrReception`'s frame starts and ends for the
+static Wi-Fi channels; ``ChunkedSinrReception.reference`` runs the numpy code instead.
+Every frame's outcome at every node, and every counter, must be the same either way.
+"""
+
+import numpy as np
+import pytest
+
+from netsim.reception_chunks import ChunkedSinrReception
+from tests.netsim.conftest import frame_trace
+
+WIFI = {"preset": "wifi-6mbps"}
+
+CASES = [
+    (WIFI, 30, False, "saturated"),
+    (WIFI, 60, True, "saturated"),
+    (WIFI, 40, False, "rounds"),  # every node at once: windows that overlap, slot growth
+    (WIFI, 80, True, "poisson"),
+    ({**WIFI, "phy": {"preamble_detection_dbm": None}}, 30, False, "saturated"),
+    ({**WIFI, "phy": {"preamble_detection_dbm": None}}, 60, True, "rounds"),
+    ({**WIFI, "bitrate_bps": 24e6, "phy": {"mode": "ofdm-24mbps"}}, 40, True, "rounds"),
+    ({**WIFI, "half_duplex": False}, 30, False, "saturated"),
+    ({**WIFI, "queue": "fifo", "max_frame_bytes": 60}, 30, True, "rounds"),
+]
+
+
+def _run(mapping, n, spread, traffic, seed):
+    media = []
+    trace, counts = frame_trace(mapping, n, spread, traffic, 0.04, seed, medium_out=media)
+    return trace, counts, media[0]._reception
+
+
+@pytest.mark.parametrize(("mapping", "n", "spread", "traffic"), CASES)
+def test_compiled_frames_have_every_outcome_of_the_numpy_code(
+    monkeypatch, mapping, n, spread, traffic
+):
+    compiled, counts, reception = _run(mapping, n, spread, traffic, seed=n)
+    assert reception._state is not None
+    monkeypatch.setattr(ChunkedSinrReception, "reference", True)
+    reference, reference_counts, reference_reception = _run(mapping, n, spread, traffic, seed=n)
+    assert reference_reception._state is None
+    assert counts == reference_counts
+    assert counts["frames"] > 20
+    assert counts["drops_collision"] > 0  # contention, not frames one by one
+    assert counts["drops_sinr"] + counts["drops_half_duplex"] > 0
+    for column, values in reference.items():
+        np.testing.assert_array_equal(compiled[column], values, err_msg=column)
+
+
+def test_slots_grow_past_the_first_capacity_when_many_frames_are_on_the_air(monkeypatch):
+    compiled, counts, reception = _run(WIFI, 120, True, "rounds", seed=1)
+    assert reception._state[7].shape[0] >= 32  # more than 16 frames on the air at once
+    monkeypatch.setattr(ChunkedSinrReception, "reference", True)
+    reference, reference_counts, _ = _run(WIFI, 120, True, "rounds", seed=1)
+    assert counts == reference_counts
+    for column, values in reference.items():
+        np.testing.assert_array_equal(compiled[column], values, err_msg=column)
+
+
+@pytest.mark.parametrize(
+    "mapping",
+    [
+        {**WIFI, "phy": {"fading": "rayleigh"}},
+        {**WIFI, "phy": {"capture_margin_db": 3.0}},
+        {**WIFI, "phy": {"error_model": "nist"}},
+        {"preset": "802.15.4"},
+    ],
+)
+def test_configurations_the_kernel_does_not_cover_run_the_numpy_code(mapping):
+    _, counts, reception = _run(mapping, 20, False, "rounds", seed=2)
+    assert reception._state is None
+    assert counts["frames"] > 0
