@@ -10,6 +10,7 @@ Timers are SimPy timeouts tagged with a per-node generation number: starting a n
 timer for a node invalidates its older ones, which then do nothing when they fire.
 The 802.11 DCF, whose backoffs are mostly frozen before they end, keeps its own
 (`Dcf`): one SimPy event for the earliest, in the place its own timeout would have had.
+Its carrier sense, run at every node a frame reaches, is a compiled loop.
 
 Variants are registered by name in `MACS`; `MAC_KINDS` is the tuple of names the
 configuration accepts.
@@ -23,6 +24,7 @@ import math
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
+import numba
 import numpy as np
 import simpy
 from simpy.core import NORMAL
@@ -145,7 +147,8 @@ class Dcf(Mac):
     frozen by the next frame before they end, and only the first still running is
     queued whenever it comes before every queued one. So every backoff ends at the
     place in SimPy's order its own timeout would have had, ties in the same slot
-    included.
+    included. The per-node state is in arrays, and carrier sense, the freezing and
+    resuming of backoffs and the search for the first kept timer are compiled loops.
     """
 
     #: True: every timer in SimPy's queue from when it is set, as one SimPy timeout per
@@ -162,18 +165,20 @@ class Dcf(Mac):
     ) -> None:
         super().__init__(env, config, rngs, start, give_up)
         n = len(rngs)
-        self._backoff_left = [0] * n
-        self._access_start = [0.0] * n
+        self._backoff_left = np.zeros(n, dtype=np.int64)
+        self._access_start = np.zeros(n)
         self._jitter = config.access_jitter_s
         self._pending_begin = [0] * n
         self._counting = np.zeros(n, dtype=bool)  # backoff running: its timer is live
         self._waiting = np.zeros(n, dtype=bool)  # access frozen, waits for idle
-        # Per node, the SimPy event id its live timer took (-1: none); the timers in
-        # SimPy's queue, and those kept out of it, as heaps of (time, id, node) (the
-        # kept ones dropped when they come to the top dead).
-        self._timer_eid = [-1] * n
-        self._timers: list[tuple[float, int, int]] = []
+        # Per node, the time and SimPy event id of its live timer (id -1: none), and
+        # whether that timer is kept here rather than in SimPy's queue; the timers in
+        # SimPy's queue as a heap of (time, id, node), dead ones included.
+        self._timer_s = np.zeros(n)
+        self._timer_eid = np.full(n, -1, dtype=np.int64)
+        self._kept = np.zeros(n, dtype=bool)
         self._queued: list[tuple[float, int, int]] = []
+        self._nodes = np.zeros(n, dtype=np.int64)  # the nodes carrier sense changed
 
     def begin(self, node: int, first_frame: bool) -> None:
         """Start access for `node`'s next frame, after its send jitter if it has one."""
@@ -195,7 +200,7 @@ class Dcf(Mac):
         self._backoff_left[node] = int(self._rngs[node].integers(0, self.config.cw_min + 1))
         if self.n_sensed[node] == 0:
             now = self.env.now
-            self._count(node, max(now, self.idle_since[node] + self.config.difs_s))
+            self._count(node, max(now, float(self.idle_since[node]) + self.config.difs_s))
         else:
             self._waiting[node] = True
 
@@ -206,35 +211,30 @@ class Dcf(Mac):
         self._waiting[node] = False
         env = self.env
         now = env.now
-        delay = start_s + self._backoff_left[node] * self.config.slot_s - now
+        delay = start_s + int(self._backoff_left[node]) * self.config.slot_s - now
         eid = next(env._eid)
         self._timer_eid[node] = eid
-        self._queue((now + delay, eid, node))  # SimPy's sum for a timeout of `delay`
+        self._timer_s[node] = now + delay  # SimPy's sum for a timeout of `delay`
+        self._kept[node] = False
+        self._queue((now + delay, eid, node))
 
-    def _count_all(self, nodes: list[int], start_s: float) -> None:
+    def _count_all(self, nodes: np.ndarray, start_s: float) -> None:
         """`_count` of each of `nodes` (ascending) in turn, from one `start_s`.
 
         Their timers are kept, and only the first is queued, if it comes before every
         queued one.
         """
         if self.reference:
-            for node in nodes:
+            for node in nodes.tolist():
                 self._count(node, start_s)
             return
         env = self.env
-        now = env.now
-        slot = self.config.slot_s
-        left, access_start, timer_eid = self._backoff_left, self._access_start, self._timer_eid
-        timers = self._timers
-        self._counting[nodes] = True
-        self._waiting[nodes] = False
+        count = nodes.shape[0]
         # The ids these timeouts, set in this order, would take.
-        eid = next(itertools.islice(env._eid, len(nodes) - 1, None)) - len(nodes)
-        for node in nodes:
-            eid += 1
-            access_start[node] = start_s
-            timer_eid[node] = eid
-            heapq.heappush(timers, (now + (start_s + left[node] * slot - now), eid, node))
+        eid = next(itertools.islice(env._eid, count - 1, None)) - count
+        _resume(nodes, start_s, env.now, self.config.slot_s, eid, self._backoff_left,
+                self._access_start, self._timer_s, self._timer_eid, self._kept,
+                self._counting, self._waiting)  # fmt: skip
         self._queue_first()
 
     def _queue(self, timer: tuple[float, int, int]) -> None:
@@ -247,15 +247,15 @@ class Dcf(Mac):
         heapq.heappush(self._queued, timer)
 
     def _queue_first(self) -> None:
-        """Queue the first kept timer still live, if it comes before every queued one."""
-        timers, live, queued = self._timers, self._timer_eid, self._queued
-        while timers:
-            first = timers[0]
-            if live[first[2]] == first[1]:
-                if not queued or first < queued[0]:
-                    self._queue(first)
-                return
-            heapq.heappop(timers)  # its node was frozen, or its timer fired
+        """Queue the first kept timer, if it comes before every queued one."""
+        node = _first_kept(self._timer_s, self._timer_eid, self._kept)
+        if node < 0:
+            return
+        first = (float(self._timer_s[node]), int(self._timer_eid[node]), node)
+        queued = self._queued
+        if not queued or first < queued[0]:
+            self._kept[node] = False
+            self._queue(first)
 
     def _fire(self, _event: simpy.Event) -> None:
         # SimPy processes the queued timers in (time, id) order, and a kept timer comes
@@ -266,33 +266,89 @@ class Dcf(Mac):
             self._counting[node] = False
             self._done(node)
         # (Otherwise its node was frozen or counts again.)
-        if self._timers:
-            self._queue_first()
+        self._queue_first()
 
     def _done(self, node: int) -> None:
         """`node`'s backoff has ended."""
         self._start(node)
 
-    def _on_busy(self, detect: np.ndarray, newly_busy: np.ndarray) -> None:
-        freeze = newly_busy & self._counting
-        if not freeze.any():
-            return
-        now = self.env.now
-        slot = self.config.slot_s
-        for b in freeze.nonzero()[0].tolist():
-            if now > self._access_start[b]:
-                # Slots that ended idle (a boundary exactly at `now` counts: the busy
-                # signal is sensed after decisions due at this instant).
-                elapsed = math.floor((now - self._access_start[b]) / slot + 1e-6)
-                self._backoff_left[b] = max(self._backoff_left[b] - elapsed, 0)
-            self._timer_eid[b] = -1
-        self._counting[freeze] = False
-        self._waiting[freeze] = True
+    def sense_on(self, detect: np.ndarray) -> None:
+        """`Mac.sense_on`; the nodes it turns busy whose backoff runs freeze it."""
+        _sense_on(self.n_sensed, detect, self.env.now, self.config.slot_s, self._counting,
+                  self._waiting, self._backoff_left, self._access_start, self._timer_eid,
+                  self._kept)  # fmt: skip
 
-    def _on_idle(self, now_idle: np.ndarray) -> None:
-        resume = now_idle & self._waiting
-        if resume.any():
-            self._count_all(resume.nonzero()[0].tolist(), self.env.now + self.config.difs_s)
+    def sense_off(self, detect: np.ndarray) -> None:
+        """`Mac.sense_off`; the nodes it turns idle whose access waits resume it."""
+        now = self.env.now
+        count = _sense_off(self.n_sensed, self.idle_since, now, detect, self._waiting, self._nodes)
+        if count:
+            self._count_all(self._nodes[:count], now + self.config.difs_s)
+
+
+@numba.njit(cache=True, nogil=True)
+def _sense_on(n_sensed, detect, now, slot, counting, waiting, left, access_start, timer_eid,
+              kept):  # fmt: skip
+    """Count a signal on at `detect`; the nodes it turns busy that were counting freeze."""
+    for i in range(detect.shape[0]):
+        if detect[i]:
+            if n_sensed[i] == 0 and counting[i]:
+                if now > access_start[i]:
+                    # Slots that ended idle (a boundary exactly at `now` counts: the busy
+                    # signal is sensed after decisions due at this instant).
+                    elapsed = np.int64(math.floor((now - access_start[i]) / slot + 1e-6))
+                    left[i] = max(left[i] - elapsed, 0)
+                timer_eid[i] = -1
+                kept[i] = False
+                counting[i] = False
+                waiting[i] = True
+            n_sensed[i] += 1
+
+
+@numba.njit(cache=True, nogil=True)
+def _resume(nodes, start_s, now, slot, eid, left, access_start, timer_s, timer_eid, kept,
+            counting, waiting):  # fmt: skip
+    """Set the timers of `nodes`, in turn, counting from `start_s`; they are kept."""
+    for node in nodes:
+        eid += 1
+        access_start[node] = start_s
+        timer_eid[node] = eid
+        timer_s[node] = now + (start_s + left[node] * slot - now)
+        kept[node] = True
+        counting[node] = True
+        waiting[node] = False
+
+
+@numba.njit(cache=True, nogil=True)
+def _first_kept(timer_s, timer_eid, kept):
+    """The node of the first kept timer in (time, id) order, or -1."""
+    best = -1
+    for i in range(kept.shape[0]):
+        if kept[i] and (
+            best < 0
+            or timer_s[i] < timer_s[best]
+            or (timer_s[i] == timer_s[best] and timer_eid[i] < timer_eid[best])
+        ):
+            best = i
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
+def _sense_off(n_sensed, idle_since, now, detect, waiting, out):
+    """Count a signal off at `detect`; the nodes it turns idle that were waiting go into `out`.
+
+    Their ids ascending; returns how many.
+    """
+    count = 0
+    for i in range(detect.shape[0]):
+        if detect[i]:
+            n_sensed[i] -= 1
+            if n_sensed[i] == 0:
+                idle_since[i] = now
+                if waiting[i]:
+                    out[count] = i
+                    count += 1
+    return count
 
 
 class DcfPostBackoff(Dcf):

@@ -40,14 +40,6 @@ __all__ = [
 # Receiver-side outcome of a frame, in the order the counters document them.
 OK, RANGE, SENSITIVITY, HALF_DUPLEX, COLLISION, SINR, LOSS = range(7)
 N_REASONS = 7
-_REASON_FIELDS = (
-    (RANGE, "drops_range"),
-    (SENSITIVITY, "drops_sensitivity"),
-    (HALF_DUPLEX, "drops_half_duplex"),
-    (COLLISION, "drops_collision"),
-    (SINR, "drops_sinr"),
-    (LOSS, "drops_loss"),
-)
 
 
 class Delivery(NamedTuple):
@@ -213,13 +205,17 @@ class Meter:
         elif end_s > self._busy_end_s:
             self._busy_end_s = end_s
 
-    def drops(self, reasons: np.ndarray) -> None:
-        """Add one message's receiver outcomes (reason codes, sender excluded)."""
+    def drops(self, reasons: np.ndarray, sender: int) -> None:
+        """Add one message's receiver outcomes (reason codes at every node but `sender`)."""
         counts = np.bincount(reasons, minlength=N_REASONS).tolist()
-        counters = self.counters
-        for code, name in _REASON_FIELDS:
-            if counts[code]:
-                setattr(counters, name, getattr(counters, name) + counts[code])
+        counts[reasons[sender]] -= 1
+        c = self.counters
+        c.drops_range += counts[RANGE]
+        c.drops_sensitivity += counts[SENSITIVITY]
+        c.drops_half_duplex += counts[HALF_DUPLEX]
+        c.drops_collision += counts[COLLISION]
+        c.drops_sinr += counts[SINR]
+        c.drops_loss += counts[LOSS]
 
     def counts(self, now_s: float) -> dict[str, float | int]:
         """Return the counters and ``busy_fraction`` at `now_s` as plain scalars."""

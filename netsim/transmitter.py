@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import simpy
-from simpy.core import URGENT
+from simpy.core import NORMAL, URGENT
 
 from netsim.mac import MACS, DcfPostBackoff
 from netsim.radio import Broadcast, check_size, make_deliveries
@@ -254,7 +254,7 @@ class ContentionTransmitter:
         self._fifo = config.queue == "fifo"
         # Carrier sense turns busy this long after a frame starts (802.11: its CCA time).
         self._sense_delay = config.mac.sense_delay_s if config.mac.kind == "csma" else 0.0
-        self._not_self = ~np.eye(n, dtype=bool)
+        self._airtimes: dict[int, float] = {}  # frame bytes -> airtime
 
     # Queue -----------------------------------------------------------------------
 
@@ -329,7 +329,9 @@ class ContentionTransmitter:
         st.in_tx = True
         if self._before_frame is not None:
             self._before_frame(a)
-        airtime = self.config.frame_airtime_s(size)
+        airtime = self._airtimes.get(size)
+        if airtime is None:
+            airtime = self._airtimes[size] = self.config.frame_airtime_s(size)
         self._meter.frame(now, size, airtime)
         index = self._observer.frame(a, first, now, airtime, size, message.payload)
 
@@ -385,17 +387,25 @@ class ContentionTransmitter:
 
     def _finish_message(self, a: int, message: _Message, last: int) -> None:
         assert message.ok is not None and message.reason is not None
-        self._meter.drops(message.reason[self._not_self[a]])
+        self._meter.drops(message.reason, a)
         receivers = message.ok.nonzero()[0]
         if receivers.size == 0:
             self._observer.finished(last, None)
             return
-        now = self.env.now
+        env = self.env
         delays_s = self._topology.distances_m[a, receivers] / self.config.propagation_speed_mps
-        arrivals = [now + d for d in delays_s.tolist()]
         deliveries = make_deliveries(
-            a, receivers.tolist(), message.payload, message.size_bytes, message.sent_s, arrivals
+            a,
+            receivers.tolist(),
+            message.payload,
+            message.size_bytes,
+            message.sent_s,
+            (delays_s + env.now).tolist(),
         )
-        done = self.env.timeout(float(delays_s.max()), value=deliveries)
+        # A timeout of the longest delay carrying the deliveries (`env.timeout`'s steps).
+        done = simpy.Event(env)
+        done._ok = True
+        done._value = deliveries
         done.callbacks.append(self._deliver)
+        env.schedule(done, NORMAL, max(delays_s.tolist()))
         self._observer.finished(last, done)
