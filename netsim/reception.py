@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from netsim import reception_kernel as kernel
 from netsim.phy import FADINGS, db_to_linear, dbm_to_mw, rx_power_mw, shadowing_db
 from netsim.radio import COLLISION, HALF_DUPLEX, OK, RANGE, SENSITIVITY, SINR
 
@@ -228,7 +229,14 @@ class UnitDiskReception(_LockingReception):
     A frame interferes within the interference range and is sensed within the
     detection range. A receiver locks onto the first receivable signal that finds
     it free (not transmitting, no interfering signal on the air).
+
+    A frame's start and end run as compiled loops (`netsim.reception_kernel`).
+
+    Attributes:
+        reference: Class flag: the numpy code instead (the loops are tested against it).
     """
+
+    reference = False
 
     def __init__(
         self,
@@ -248,6 +256,19 @@ class UnitDiskReception(_LockingReception):
         return super().update_row(a, distances_m)
 
     def _start(self, a: int, frame: Frame) -> None:
+        if self.reference:
+            self._start_reference(a, frame)
+            return
+        intf = self.intf_mask[a]
+        frame.status, frame.lockable = kernel.unit_disk_start(
+            a, frame.start_s, self.in_range[a], intf, self.locked, self.lock_ok,
+            self.lock_reason, self.n_intf, self.transmitting, self.deaf_until, self.deaf_s,
+            self.half_duplex,
+        )  # fmt: skip
+        frame.intf = intf
+        frame.detect = self.detect_mask[a]
+
+    def _start_reference(self, a: int, frame: Frame) -> None:
         recv = self.in_range[a]
         intf = self.intf_mask[a]
         status = np.where(recv, OK, RANGE).astype(np.int8)
@@ -275,6 +296,11 @@ class UnitDiskReception(_LockingReception):
     def end(self, frame: Frame) -> np.ndarray:
         """The frame ends: it stops interfering; its receivers keep it unless hit."""
         self._sent(frame)
+        if not self.reference:
+            return kernel.unit_disk_end(
+                frame.status, frame.lockable, frame.intf, self.locked, self.lock_ok,
+                self.lock_reason, self.n_intf,
+            )  # fmt: skip
         self.n_intf[frame.intf] -= 1
         ok = self._settle(frame)
         self.locked[frame.lockable] = False

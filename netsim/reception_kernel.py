@@ -1,4 +1,4 @@
-"""`netsim.reception_chunks.ChunkedSinrReception`'s frame start and end as compiled loops.
+"""Frame starts and ends of the error-rate and unit-disk receptions, as compiled loops.
 
 The error-rate reception of a static channel with ns-3's AWGN tables (the Wi-Fi
 presets): the same rules as the numpy code of `ChunkedSinrReception`, node by node in
@@ -11,7 +11,10 @@ A chunk's success is `netsim.error_rate.chunk_success_one`'s table lookup, in th
 operations (``math`` in both). The numpy code evaluates more than ``_FEW`` chunks at
 once with numpy's vector functions and `numpy.interp`, which can round the last bit
 of a probability differently; a frame's outcome differs only if its error draw falls
-within that bit. Compiled by numba on first use, cached next to this file.
+within that bit.
+
+`unit_disk_start` and `unit_disk_end` are `netsim.reception.UnitDiskReception`'s, node
+by node. Compiled by numba on first use, cached next to this file.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["end", "start"]
+__all__ = ["end", "start", "unit_disk_end", "unit_disk_start"]
 
 # Rows of the receivers' float state.
 INTF, LOCK_SIG, LOCK_START, CHUNK_START, LOG_SUCCESS = range(5)
@@ -282,3 +285,58 @@ def end(a, now, s, draws, fl, nb, lock_reason, par, grid, per, off, st_status, s
             ok[i] = True
         nb[LOCKED, i] = False
     return ok, status
+
+
+# Unit disk ----------------------------------------------------------------------------
+
+_OK, _RANGE = 0, 1
+
+
+@numba.njit(cache=True, nogil=True)
+def unit_disk_start(a, now, recv, intf, locked, lock_ok, lock_reason, n_intf, transmitting,
+                    deaf_until, deaf_s, half_duplex):  # fmt: skip
+    """`netsim.reception.UnitDiskReception._start` of a frame from `a` (rows `recv`, `intf`).
+
+    Returns:
+        The frame's status and lockable mask (new arrays).
+    """
+    n = recv.shape[0]
+    status = np.empty(n, dtype=np.int8)
+    lockable = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        status[i] = _OK if recv[i] or i == a else _RANGE
+        if recv[i]:
+            deaf = transmitting[i] or (deaf_s > 0.0 and deaf_until[i] > now)
+            if half_duplex and deaf:
+                status[i] = _HALF_DUPLEX
+            elif n_intf[i] > 0:
+                status[i] = _COLLISION
+            else:
+                lockable[i] = True
+        # This signal destroys every reception it reaches (INET: no capture).
+        if intf[i] and locked[i] and lock_ok[i]:
+            lock_ok[i] = False
+            lock_reason[i] = _COLLISION
+        if lockable[i]:
+            locked[i] = True
+            lock_ok[i] = True
+        if intf[i]:
+            n_intf[i] += 1
+    return status, lockable
+
+
+@numba.njit(cache=True, nogil=True)
+def unit_disk_end(status, lockable, intf, locked, lock_ok, lock_reason, n_intf):
+    """`netsim.reception.UnitDiskReception.end` after `_sent`: returns who kept the frame."""
+    n = status.shape[0]
+    ok = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        if intf[i]:
+            n_intf[i] -= 1
+        if lockable[i]:
+            if lock_ok[i]:
+                ok[i] = True
+            else:
+                status[i] = lock_reason[i]
+            locked[i] = False
+    return ok

@@ -1,13 +1,15 @@
-"""The compiled error-rate reception against its numpy code, frame by frame.
+"""The compiled receptions against their numpy code, frame by frame.
 
 `netsim.reception_kernel` runs `ChunkedSinrReception`'s frame starts and ends for the
-static Wi-Fi channels; ``ChunkedSinrReception.reference`` runs the numpy code instead.
-Every frame's outcome at every node, and every counter, must be the same either way.
+static Wi-Fi channels, and `UnitDiskReception`'s; their ``reference`` flags run the
+numpy code instead. Every frame's outcome at every node, and every counter, must be
+the same either way.
 """
 
 import numpy as np
 import pytest
 
+from netsim.reception import UnitDiskReception
 from netsim.reception_chunks import ChunkedSinrReception
 from tests.netsim.conftest import frame_trace
 
@@ -28,7 +30,8 @@ CASES = [
 
 def _run(mapping, n, spread, traffic, seed):
     media = []
-    trace, counts = frame_trace(mapping, n, spread, traffic, 0.04, seed, medium_out=media)
+    sim_s = 0.4 if mapping.get("preset") == "802.15.4" else 0.04  # 250 kb/s: longer frames
+    trace, counts = frame_trace(mapping, n, spread, traffic, sim_s, seed, medium_out=media)
     return trace, counts, media[0]._reception
 
 
@@ -72,3 +75,34 @@ def test_configurations_the_kernel_does_not_cover_run_the_numpy_code(mapping):
     _, counts, reception = _run(mapping, 20, False, "rounds", seed=2)
     assert reception._state is None
     assert counts["frames"] > 0
+
+
+JITTER_UNIT_DISK = {
+    "reception": "unit_disk",
+    "mac": {"kind": "jitter", "jitter_s": 0.001},
+    "range_m": 20.0,
+    "bitrate_bps": 1e6,
+}
+UNIT_DISK = [
+    ({**WIFI, "reception": "unit_disk"}, 30, False, "saturated"),
+    ({**WIFI, "reception": "unit_disk"}, 60, True, "saturated"),
+    ({**WIFI, "reception": "unit_disk"}, 60, True, "rounds"),
+    ({**WIFI, "reception": "unit_disk", "half_duplex": False}, 30, False, "rounds"),
+    ({"preset": "802.15.4", "reception": "unit_disk"}, 20, False, "rounds"),  # turnaround
+    (JITTER_UNIT_DISK, 40, True, "rounds"),
+]
+
+
+@pytest.mark.parametrize(("mapping", "n", "spread", "traffic"), UNIT_DISK)
+def test_compiled_unit_disk_frames_have_every_outcome_of_the_numpy_code(
+    monkeypatch, mapping, n, spread, traffic
+):
+    compiled, counts, reception = _run(mapping, n, spread, traffic, seed=n)
+    assert isinstance(reception, UnitDiskReception)
+    monkeypatch.setattr(UnitDiskReception, "reference", True)
+    reference, reference_counts, _ = _run(mapping, n, spread, traffic, seed=n)
+    assert counts == reference_counts
+    assert counts["frames"] > 20
+    assert counts["drops_collision"] > 0
+    for column, values in reference.items():
+        np.testing.assert_array_equal(compiled[column], values, err_msg=column)
