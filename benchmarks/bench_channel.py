@@ -7,7 +7,11 @@ sends Poisson 100-byte messages at 20 per second ("poisson") or is saturated (se
 again as soon as its radio is idle). Channel: the wifi-6mbps preset (802.11 DCF,
 SINR reception, log-distance) and the same with unit-disk reception.
 With --trace every frame's outcome at every node is kept (`netsim.trace.FrameTrace`).
-Usage: python benchmarks/bench_channel.py [--sim-s SECONDS] [--trace]
+Every radio's arrivals are taken every --read-every-s simulated seconds (0.1), as
+agents read their inboxes: an inbox never read keeps every delivery alive, and the
+garbage collector's passes over them grow with the run. A short run of each reception
+model first loads the compiled loops, so that no row pays for it.
+Usage: python benchmarks/bench_channel.py [--sim-s SECONDS] [--read-every-s S] [--trace]
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from netsim import Medium, channel_config_from_mapping
 from netsim.trace import FrameTrace
 
 
-def run(n, layout, traffic, reception, sim_s, seed=1, trace=False):
+def run(n, layout, traffic, reception, sim_s, seed=1, trace=False, read_every_s=0.1):
     mapping = {"preset": "wifi-6mbps"}
     if reception != "sinr":
         mapping["reception"] = reception
@@ -47,11 +51,20 @@ def run(n, layout, traffic, reception, sim_s, seed=1, trace=False):
             yield env.timeout(traffic_rng.exponential(1.0 / (20.0 * n)))
             medium.radio(int(traffic_rng.integers(n))).send(None, 100)
 
+    def reader():
+        radios = [medium.radio(node) for node in range(n)]
+        while True:
+            yield env.timeout(read_every_s)
+            for radio in radios:
+                radio.take_arrived()
+
     if traffic == "saturated":
         for node in range(n):
             env.process(saturated(node))
     else:
         env.process(poisson())
+    if read_every_s > 0.0:
+        env.process(reader())
     started = time.perf_counter()
     env.run(until=sim_s)
     wall = time.perf_counter() - started
@@ -61,9 +74,16 @@ def run(n, layout, traffic, reception, sim_s, seed=1, trace=False):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--sim-s", type=float, default=0.5)
+    parser.add_argument(
+        "--sim-s", type=float, default=1.0, help="simulated s (saturated; Poisson 4 times)"
+    )
+    parser.add_argument(
+        "--read-every-s", type=float, default=0.1, help="take the arrivals this often (0: never)"
+    )
     parser.add_argument("--trace", action="store_true", help="keep a frame trace")
     args = parser.parse_args()
+    for reception in ("sinr", "unit_disk"):
+        run(20, "in range", "saturated", reception, 0.01, trace=args.trace)
     print(f"{'nodes':>5} {'layout':10} {'traffic':10} {'rx':9} {'deliv/s':>9} "
           f"{'frames/s':>9} {'busy':>5} {'wall s':>7}")
     for n in (50, 200):
@@ -71,7 +91,10 @@ def main() -> None:
             for traffic in ("poisson", "saturated"):
                 for reception in ("sinr", "unit_disk"):
                     sim_s = args.sim_s if traffic == "saturated" else 4 * args.sim_s
-                    dps, fps, c, wall = run(n, layout, traffic, reception, sim_s, trace=args.trace)
+                    dps, fps, c, wall = run(
+                        n, layout, traffic, reception, sim_s, trace=args.trace,
+                        read_every_s=args.read_every_s,
+                    )  # fmt: skip
                     print(f"{n:5d} {layout:10} {traffic:10} {reception:9} {dps:9.0f} "
                           f"{fps:9.0f} {c['busy_fraction']:5.2f} {wall:7.2f}")
 
