@@ -17,6 +17,7 @@ import collections
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
+import numba
 import numpy as np
 import simpy
 from simpy.core import NORMAL, URGENT
@@ -255,6 +256,8 @@ class ContentionTransmitter:
         # Carrier sense turns busy this long after a frame starts (802.11: its CCA time).
         self._sense_delay = config.mac.sense_delay_s if config.mac.kind == "csma" else 0.0
         self._airtimes: dict[int, float] = {}  # frame bytes -> airtime
+        self._receivers = np.zeros(n, dtype=np.int64)  # a message's, at its end
+        self._arrivals = np.zeros(n)
 
     # Queue -----------------------------------------------------------------------
 
@@ -388,24 +391,48 @@ class ContentionTransmitter:
     def _finish_message(self, a: int, message: _Message, last: int) -> None:
         assert message.ok is not None and message.reason is not None
         self._meter.drops(message.reason, a)
-        receivers = message.ok.nonzero()[0]
-        if receivers.size == 0:
+        env = self.env
+        receivers, arrivals = self._receivers, self._arrivals
+        count, longest = _arrivals(
+            message.ok, self._topology.distances_m[a], self.config.propagation_speed_mps,
+            env.now, receivers, arrivals,
+        )  # fmt: skip
+        if count == 0:
             self._observer.finished(last, None)
             return
-        env = self.env
-        delays_s = self._topology.distances_m[a, receivers] / self.config.propagation_speed_mps
         deliveries = make_deliveries(
             a,
-            receivers.tolist(),
+            receivers[:count].tolist(),
             message.payload,
             message.size_bytes,
             message.sent_s,
-            (delays_s + env.now).tolist(),
+            arrivals[:count].tolist(),
         )
         # A timeout of the longest delay carrying the deliveries (`env.timeout`'s steps).
         done = simpy.Event(env)
         done._ok = True
         done._value = deliveries
         done.callbacks.append(self._deliver)
-        env.schedule(done, NORMAL, max(delays_s.tolist()))
+        env.schedule(done, NORMAL, longest)
         self._observer.finished(last, done)
+
+
+@numba.njit(cache=True, nogil=True)
+def _arrivals(ok, distances_m, speed_mps, now, receivers, arrivals):
+    """The receivers in `ok`, ascending, and when the message reaches each, into the buffers.
+
+    Returns:
+        How many receivers, and the longest delay (``distance / speed`` each, the
+        arrival ``now + delay``).
+    """
+    count = 0
+    longest = 0.0
+    for b in range(ok.shape[0]):
+        if ok[b]:
+            delay = distances_m[b] / speed_mps
+            receivers[count] = b
+            arrivals[count] = delay + now
+            if count == 0 or delay > longest:
+                longest = delay
+            count += 1
+    return count, longest
