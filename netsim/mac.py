@@ -141,14 +141,13 @@ class Dcf(Mac):
     DIFS of idle medium; no ACK, no retry, no EIFS, and the window never doubles.
 
     Every backoff timer takes its event id from the environment's counter when it is
-    set, as a timeout would, and is put in SimPy's queue under that time and id. A
-    timer set alone (a new access, a post-backoff) is queued at once. The timers of the
-    nodes that resume together after a frame are kept here instead, most of them being
-    frozen by the next frame before they end, and only the first still running is
-    queued whenever it comes before every queued one. So every backoff ends at the
-    place in SimPy's order its own timeout would have had, ties in the same slot
-    included. The per-node state is in arrays, and carrier sense, the freezing and
-    resuming of backoffs and the search for the first kept timer are compiled loops.
+    set, as a timeout would, and is put in SimPy's queue under that time and id. The
+    timers are kept here, most of them being frozen by the next frame before they end,
+    and only the first still running is queued whenever it comes before every queued
+    one. So every backoff ends at the place in SimPy's order its own timeout would have
+    had, ties in the same slot included. The per-node state is in arrays, and carrier
+    sense, the freezing and resuming of backoffs and the search for the first kept
+    timer are compiled loops.
     """
 
     #: True: every timer in SimPy's queue from when it is set, as one SimPy timeout per
@@ -215,8 +214,12 @@ class Dcf(Mac):
         eid = next(env._eid)
         self._timer_eid[node] = eid
         self._timer_s[node] = now + delay  # SimPy's sum for a timeout of `delay`
-        self._kept[node] = False
-        self._queue((now + delay, eid, node))
+        if self.reference:
+            self._kept[node] = False
+            self._queue((now + delay, eid, node))
+        else:
+            self._kept[node] = True
+            self._queue_first()
 
     def _count_all(self, nodes: np.ndarray, start_s: float) -> None:
         """`_count` of each of `nodes` (ascending) in turn, from one `start_s`.
@@ -248,14 +251,11 @@ class Dcf(Mac):
 
     def _queue_first(self) -> None:
         """Queue the first kept timer, if it comes before every queued one."""
-        node = _first_kept(self._timer_s, self._timer_eid, self._kept)
-        if node < 0:
-            return
-        first = (float(self._timer_s[node]), int(self._timer_eid[node]), node)
         queued = self._queued
-        if not queued or first < queued[0]:
-            self._kept[node] = False
-            self._queue(first)
+        before_s, before_eid = (queued[0][0], queued[0][1]) if queued else (math.inf, 0)
+        node = _first_kept(self._timer_s, self._timer_eid, self._kept, before_s, before_eid)
+        if node >= 0:
+            self._queue((float(self._timer_s[node]), int(self._timer_eid[node]), node))
 
     def _fire(self, _event: simpy.Event) -> None:
         # SimPy processes the queued timers in (time, id) order, and a kept timer comes
@@ -320,8 +320,12 @@ def _resume(nodes, start_s, now, slot, eid, left, access_start, timer_s, timer_e
 
 
 @numba.njit(cache=True, nogil=True)
-def _first_kept(timer_s, timer_eid, kept):
-    """The node of the first kept timer in (time, id) order, or -1."""
+def _first_kept(timer_s, timer_eid, kept, before_s, before_eid):
+    """The first kept timer's node, no longer kept, if it comes before the queued one.
+
+    Timers in (time, id) order; the first queued one is (`before_s`, `before_eid`).
+    Returns -1 if no kept timer comes before it.
+    """
     best = -1
     for i in range(kept.shape[0]):
         if kept[i] and (
@@ -330,7 +334,12 @@ def _first_kept(timer_s, timer_eid, kept):
             or (timer_s[i] == timer_s[best] and timer_eid[i] < timer_eid[best])
         ):
             best = i
-    return best
+    if best < 0:
+        return -1
+    if timer_s[best] < before_s or (timer_s[best] == before_s and timer_eid[best] < before_eid):
+        kept[best] = False
+        return best
+    return -1
 
 
 @numba.njit(cache=True, nogil=True)

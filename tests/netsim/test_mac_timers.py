@@ -1,9 +1,8 @@
 """The DCF's backoff timers: one SimPy event for the earliest, the order of one per timer.
 
-`netsim.mac.Dcf` keeps the timers of the nodes that resume after a frame itself and
-queues only the earliest in SimPy. ``Dcf.reference`` queues every timer when it is
-set, as one SimPy timeout per timer did; every frame's outcome at every node must be
-the same either way.
+`netsim.mac.Dcf` keeps its backoff timers itself and queues only the earliest in
+SimPy. ``Dcf.reference`` queues every timer when it is set, as one SimPy timeout per
+timer did; every frame's outcome at every node must be the same either way.
 """
 
 import numpy as np
