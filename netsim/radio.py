@@ -205,10 +205,8 @@ class Meter:
         elif end_s > self._busy_end_s:
             self._busy_end_s = end_s
 
-    def drops(self, reasons: np.ndarray, sender: int) -> None:
-        """Add one message's receiver outcomes (reason codes at every node but `sender`)."""
-        counts = np.bincount(reasons, minlength=N_REASONS).tolist()
-        counts[reasons[sender]] -= 1
+    def drops(self, counts: list[int]) -> None:
+        """Add one message's outcomes: per reason code, how many nodes but its sender."""
         c = self.counters
         c.drops_range += counts[RANGE]
         c.drops_sensitivity += counts[SENSITIVITY]

@@ -23,7 +23,7 @@ import simpy
 from simpy.core import NORMAL, URGENT
 
 from netsim.mac import MACS, DcfPostBackoff
-from netsim.radio import Broadcast, check_size, make_deliveries
+from netsim.radio import N_REASONS, Broadcast, check_size, make_deliveries
 from netsim.reception import Frame
 
 if TYPE_CHECKING:
@@ -258,6 +258,7 @@ class ContentionTransmitter:
         self._airtimes: dict[int, float] = {}  # frame bytes -> airtime
         self._receivers = np.zeros(n, dtype=np.int64)  # a message's, at its end
         self._arrivals = np.zeros(n)
+        self._reasons = np.zeros(N_REASONS, dtype=np.int64)  # a message's outcome counts
 
     # Queue -----------------------------------------------------------------------
 
@@ -390,13 +391,13 @@ class ContentionTransmitter:
 
     def _finish_message(self, a: int, message: _Message, last: int) -> None:
         assert message.ok is not None and message.reason is not None
-        self._meter.drops(message.reason, a)
         env = self.env
-        receivers, arrivals = self._receivers, self._arrivals
+        receivers, arrivals, reasons = self._receivers, self._arrivals, self._reasons
         count, longest = _arrivals(
-            message.ok, self._topology.distances_m[a], self.config.propagation_speed_mps,
-            env.now, receivers, arrivals,
+            a, message.ok, message.reason, self._topology.distances_m[a],
+            self.config.propagation_speed_mps, env.now, receivers, arrivals, reasons,
         )  # fmt: skip
+        self._meter.drops(reasons.tolist())
         if count == 0:
             self._observer.finished(last, None)
             return
@@ -418,13 +419,20 @@ class ContentionTransmitter:
 
 
 @numba.njit(cache=True, nogil=True)
-def _arrivals(ok, distances_m, speed_mps, now, receivers, arrivals):
-    """The receivers in `ok`, ascending, and when the message reaches each, into the buffers.
+def _arrivals(a, ok, reason, distances_m, speed_mps, now, receivers, arrivals, reasons):
+    """A message of `a` has ended: who has it, when, and why the others do not.
+
+    Fills the buffers: the receivers in `ok`, ascending, and when the message reaches
+    each; per reason code, how many nodes but `a` ended with it.
 
     Returns:
         How many receivers, and the longest delay (``distance / speed`` each, the
         arrival ``now + delay``).
     """
+    reasons[:] = 0
+    for b in range(reason.shape[0]):
+        if b != a:
+            reasons[reason[b]] += 1
     count = 0
     longest = 0.0
     for b in range(ok.shape[0]):

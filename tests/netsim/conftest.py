@@ -44,22 +44,25 @@ def cluster_positions():
     return np.random.default_rng(123).uniform(0.0, 1.0, size=(10, 2))
 
 
-def frame_trace(mapping, n, spread, traffic, sim_s, seed, medium_out=None):
+def frame_trace(mapping, n, spread, traffic, sim_s, seed, medium_out=None, mobility=None):
     """Every frame's row of a run, and the medium's counters.
 
     `n` nodes within 5 m, or (`spread`) at a mean degree of about 10; `traffic`
     ``saturated`` (each node sends again once idle), ``rounds`` (every node at once,
     every 10 ms) or ``poisson`` (50 messages a second per node). The medium is
-    appended to `medium_out` if given.
+    appended to `medium_out` if given; `mobility`, if given, makes the nodes' mobility
+    model from their start positions.
     """
     config = channel_config_from_mapping(mapping)
     rng = np.random.default_rng(seed)
     side = config.range_m * math.sqrt(math.pi * n / 10.0) if spread else 5.0
     env = simpy.Environment()
     trace = FrameTrace(n)
+    positions = rng.uniform(0.0, side, (n, 2))
     medium = Medium(
-        env, config, rng.uniform(0.0, side, (n, 2)), np.random.default_rng(seed), observer=trace
-    )
+        env, config, positions, np.random.default_rng(seed), observer=trace,
+        mobility=None if mobility is None else mobility(positions),
+    )  # fmt: skip
     traffic_rng = np.random.default_rng(seed + 1)
 
     def saturated(node):

@@ -9,6 +9,7 @@ the same either way.
 import numpy as np
 import pytest
 
+from netsim.mobility import RandomWaypoint
 from netsim.reception import UnitDiskReception
 from netsim.reception_chunks import ChunkedSinrReception
 from tests.netsim.conftest import frame_trace
@@ -28,10 +29,13 @@ CASES = [
 ]
 
 
-def _run(mapping, n, spread, traffic, seed):
+def _run(mapping, n, spread, traffic, seed, sim_s=None, mobility=None):
     media = []
-    sim_s = 0.4 if mapping.get("preset") == "802.15.4" else 0.04  # 250 kb/s: longer frames
-    trace, counts = frame_trace(mapping, n, spread, traffic, sim_s, seed, medium_out=media)
+    if sim_s is None:
+        sim_s = 0.4 if mapping.get("preset") == "802.15.4" else 0.04  # 250 kb/s: long frames
+    trace, counts = frame_trace(
+        mapping, n, spread, traffic, sim_s, seed, medium_out=media, mobility=mobility
+    )
     return trace, counts, media[0]._reception
 
 
@@ -58,6 +62,28 @@ def test_slots_grow_past_the_first_capacity_when_many_frames_are_on_the_air(monk
     monkeypatch.setattr(ChunkedSinrReception, "reference", True)
     reference, reference_counts, _ = _run(WIFI, 120, True, "rounds", seed=1)
     assert counts == reference_counts
+    for column, values in reference.items():
+        np.testing.assert_array_equal(compiled[column], values, err_msg=column)
+
+
+def _walkers(positions):
+    """Nodes at 20-40 m/s over a square as wide as the layout: links come and go."""
+    side = float(positions.max())
+    rngs = np.random.default_rng(9).spawn(len(positions))
+    return RandomWaypoint(positions, (side, side), 20.0, 40.0, 0.0, rngs)
+
+
+@pytest.mark.parametrize("reception", ["sinr", "unit_disk"])
+def test_compiled_frames_follow_moving_nodes_as_the_numpy_code_does(monkeypatch, reception):
+    mapping = {**WIFI, "reception": reception}
+    compiled, counts, _ = _run(mapping, 40, True, "poisson", 3, sim_s=0.5, mobility=_walkers)
+    monkeypatch.setattr(ChunkedSinrReception, "reference", True)
+    monkeypatch.setattr(UnitDiskReception, "reference", True)
+    reference, reference_counts, _ = _run(
+        mapping, 40, True, "poisson", 3, sim_s=0.5, mobility=_walkers
+    )
+    assert counts == reference_counts
+    assert counts["topology_changes"] > 10
     for column, values in reference.items():
         np.testing.assert_array_equal(compiled[column], values, err_msg=column)
 
