@@ -99,11 +99,11 @@ def reception_class(config: ChannelConfig) -> type[Reception]:
 class ChunkedSinrReception(SinrReception):
     """The ``sinr`` level decided by an error-rate model over constant-SINR chunks.
 
-    A static channel with ns-3's AWGN tables, without capture, nearest-first arrival,
-    a lock SINR, LR-WPAN's chunk rule or a Tx-to-Rx turnaround (the Wi-Fi presets),
-    runs its frames' starts and ends as compiled loops (`netsim.reception_kernel`);
-    every other configuration, and every one when `reference` is set, runs the numpy
-    code below.
+    A channel with ns-3's AWGN tables, without nearest-first arrival, a lock SINR,
+    LR-WPAN's chunk rule or a Tx-to-Rx turnaround (the Wi-Fi presets, with fading and
+    capture or without), runs its frames' starts and ends as compiled loops
+    (`netsim.reception_kernel`); every other configuration, and every one when
+    `reference` is set, runs the numpy code below.
 
     Attributes:
         reference: Class flag: the numpy code for every configuration (the compiled
@@ -172,8 +172,6 @@ class ChunkedSinrReception(SinrReception):
             not self.reference
             and self.model == "table"
             and tables
-            and self._static
-            and self.capture is None
             and not self.nearest_first
             and self.lock_snr is None
             and not self.chunks_at_starts
@@ -195,7 +193,7 @@ class ChunkedSinrReception(SinrReception):
         self.locked = nb[kernel.LOCKED]
         self.lock_ok = nb[kernel.LOCK_OK]
         self.transmitting = nb[kernel.TRANSMITTING]
-        par = np.zeros(11)
+        par = np.zeros(13)
         par[kernel.NOISE] = self.thresholds.noise_mw
         par[kernel.PD_SNR] = self.pd_snr
         par[kernel.CERTAIN] = self.certain_snr
@@ -207,6 +205,8 @@ class ChunkedSinrReception(SinrReception):
         par[kernel.DETECTION] = self.detection
         par[kernel.HALF_DUPLEX] = self.half_duplex
         par[kernel.DETECTION_WINDOW] = DETECTION_WINDOW_S
+        par[kernel.CAPTURE] = 0.0 if self.capture is None else self.capture
+        par[kernel.CAPTURE_WINDOW] = self.capture_window_s
         grid, per, offsets = packed_tables(self.mode, self.header_mode)
         self._state = (fl, nb, self.lock_reason, par, grid, per, offsets, *self._slots(capacity))
         self._free = list(range(capacity - 1, -1, -1))

@@ -1,7 +1,7 @@
 """Frame starts and ends of the error-rate and unit-disk receptions, as compiled loops.
 
-The error-rate reception of a static channel with ns-3's AWGN tables (the Wi-Fi
-presets): the same rules as the numpy code of `ChunkedSinrReception`, node by node in
+The error-rate reception with ns-3's AWGN tables (the Wi-Fi presets), capture
+included: the same rules as the numpy code of `ChunkedSinrReception`, node by node in
 the same order, over the nodes a frame reaches. Each frame on the air has a slot, a
 row of the slot tables (its status, powers, locks, pending detections); `start` and
 `end` read and write those and the receivers' state in place. The frames on the air
@@ -32,7 +32,7 @@ INTF, LOCK_SIG, LOCK_START, CHUNK_START, LOG_SUCCESS = range(5)
 LOCKED, LOCK_OK, TRANSMITTING = range(3)
 # Entries of the parameters.
 NOISE, PD_SNR, CERTAIN, PAYLOAD_FROM, HEADER_FROM, RATE, HEADER_RATE, OFDM, DETECTION, \
-    HALF_DUPLEX, DETECTION_WINDOW = range(11)  # fmt: skip
+    HALF_DUPLEX, DETECTION_WINDOW, CAPTURE, CAPTURE_WINDOW = range(13)  # fmt: skip
 # Entries of the counts.
 N_AIR, N_PENDING = range(2)
 
@@ -202,6 +202,7 @@ def start(a, now, s, power, template, reach, touched, fl, nb, lock_reason, par, 
                 st_status[o, a] = _HALF_DUPLEX
     nb[TRANSMITTING, a] = True
     detection = par[DETECTION] != 0.0
+    capture = par[CAPTURE]
     st_start[s] = now
     for i in range(n):
         st_status[s, i] = template[i]
@@ -213,7 +214,22 @@ def start(a, now, s, power, template, reach, touched, fl, nb, lock_reason, par, 
             continue
         if half_duplex and nb[TRANSMITTING, i]:
             st_status[s, i] = _HALF_DUPLEX
-        elif nb[LOCKED, i]:
+            continue
+        if (
+            capture > 0.0
+            and nb[LOCKED, i]
+            and now <= fl[LOCK_START, i] + par[CAPTURE_WINDOW]
+            and power[i] > fl[LOCK_SIG, i] * capture
+        ):
+            # A much stronger frame early in the locked one takes the receiver over:
+            # the frames on the air lose it there.
+            for j in range(counts[N_AIR]):
+                o = on_air[j]
+                if st_lockable[o, i]:
+                    st_lockable[o, i] = False
+                    st_status[o, i] = _COLLISION
+            nb[LOCKED, i] = False
+        if nb[LOCKED, i]:
             st_status[s, i] = _COLLISION
         elif detection:
             st_pending[s, i] = True

@@ -1,7 +1,7 @@
 """The compiled receptions against their numpy code, frame by frame.
 
 `netsim.reception_kernel` runs `ChunkedSinrReception`'s frame starts and ends for the
-static Wi-Fi channels, and `UnitDiskReception`'s; their ``reference`` flags run the
+Wi-Fi channels, and `UnitDiskReception`'s; their ``reference`` flags run the
 numpy code instead. Every frame's outcome at every node, and every counter, must be
 the same either way.
 """
@@ -15,6 +15,8 @@ from netsim.reception_chunks import ChunkedSinrReception
 from tests.netsim.conftest import frame_trace
 
 WIFI = {"preset": "wifi-6mbps"}
+#: Capture by 6 dB, receivers locking at once (no preamble detection).
+CAPTURE_AT_ONCE = {**WIFI, "phy": {"capture_margin_db": 6.0, "preamble_detection_dbm": None}}
 
 CASES = [
     (WIFI, 30, False, "saturated"),
@@ -26,6 +28,11 @@ CASES = [
     ({**WIFI, "bitrate_bps": 24e6, "phy": {"mode": "ofdm-24mbps"}}, 40, True, "rounds"),
     ({**WIFI, "half_duplex": False}, 30, False, "saturated"),
     ({**WIFI, "queue": "fifo", "max_frame_bytes": 60}, 30, True, "rounds"),
+    ({**WIFI, "phy": {"capture_margin_db": 3.0}}, 30, False, "saturated"),
+    ({**WIFI, "phy": {"capture_margin_db": 3.0}}, 60, True, "rounds"),
+    (CAPTURE_AT_ONCE, 40, True, "rounds"),
+    ({**WIFI, "phy": {"fading": "rayleigh"}}, 40, True, "saturated"),
+    ({**WIFI, "phy": {"fading": "nakagami", "capture_margin_db": 3.0}}, 40, False, "rounds"),
 ]
 
 
@@ -91,9 +98,8 @@ def test_compiled_frames_follow_moving_nodes_as_the_numpy_code_does(monkeypatch,
 @pytest.mark.parametrize(
     "mapping",
     [
-        {**WIFI, "phy": {"fading": "rayleigh"}},
-        {**WIFI, "phy": {"capture_margin_db": 3.0}},
         {**WIFI, "phy": {"error_model": "nist"}},
+        {**WIFI, "phy": {"arrival_order": "distance", "preamble_detection_dbm": None}},
         {"preset": "802.15.4"},
     ],
 )
