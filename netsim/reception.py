@@ -61,7 +61,8 @@ class Frame:
             preamble detection.
         detect_at: sinr with an error model: when its detection window ends.
         slot: sinr with an error model, compiled: its row of the slot tables
-            (`netsim.reception_kernel`).
+            (`netsim.reception_kernel`), where its lockable and pending masks are
+            kept instead of on the frame.
     """
 
     __slots__ = (
