@@ -34,11 +34,11 @@ In each, a chunk succeeds with ``(1 - BER)^nbits`` (``1 - PER`` for ``table``).
 
 from __future__ import annotations
 
-import bisect
 import functools
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from netsim.awgn_tables import AWGN_PER
@@ -52,6 +52,7 @@ __all__ = [
     "chunk_success_one",
     "models_for",
     "packed_tables",
+    "table_success",
 ]
 
 
@@ -313,19 +314,37 @@ def certain_above(model: str, mode_name: str) -> float:
 # The reception model evaluates a handful of chunks per event; plain floats cost far
 # less than numpy's per-call overhead there. Same formulas as above.
 
-_TABLE_LISTS = {key: (list(grid), list(per)) for key, (grid, per) in _TABLES.items()}
+@numba.njit(cache=True, nogil=True)
+def table_success(grid, per, offsets, k, snr, nbits):
+    """The table model's success of one chunk, on table pair `k` of `packed_tables`.
 
-
-def _table_one(mode: Mode, snr: float, nbits: int) -> float:
+    The same formulas as `_table` in floats: the SINR rounded to 0.01 dB, the PER
+    linear in dB between the points, scaled to the chunk's size. Compiled, so the
+    compiled reception (`netsim.reception_kernel`) calls it too.
+    """
     size = max(1, nbits // 8)
-    snr_db = math.floor(100.0 * 10.0 * math.log10(snr) + 0.5) / 100.0 if snr > 0 else -math.inf
+    if snr > 0.0:
+        snr_db = math.floor(100.0 * 10.0 * math.log10(snr) + 0.5) / 100.0
+    else:
+        snr_db = -math.inf
     ref = 32 if size < _SIZE_THRESHOLD_BYTES else 1458
-    grid, per = _TABLE_LISTS[mode.table, ref]
-    if snr_db < grid[0]:
+    t = 2 * k + (0 if ref == 32 else 1)
+    lo = offsets[t]
+    hi = offsets[t + 1]
+    if snr_db < grid[lo]:
         return 0.0
-    if snr_db >= grid[-1]:
+    if snr_db >= grid[hi - 1]:
         return 1.0
-    i = bisect.bisect_right(grid, snr_db) - 1
+    # The last point at or below snr_db (bisect_right - 1).
+    a = lo
+    b = hi
+    while a < b:
+        mid = (a + b) // 2
+        if snr_db < grid[mid]:
+            b = mid
+        else:
+            a = mid + 1
+    i = a - 1
     e = per[i] + (snr_db - grid[i]) * (per[i + 1] - per[i]) / (grid[i + 1] - grid[i])
     if e >= 1.0:
         return 0.0
@@ -352,5 +371,10 @@ def packed_tables(*modes: Mode) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def chunk_success_one(model: str, mode: Mode, snr: float, nbits: int) -> float:
     """`chunk_success` for one chunk, as a float (a table mode's fast path)."""
     if model == "table" and mode.table is not None:
-        return _table_one(mode, snr, nbits)
+        return table_success(*_packed_one(mode), 0, snr, nbits)
     return float(chunk_success(model, mode, snr, nbits))
+
+
+@functools.cache
+def _packed_one(mode: Mode) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return packed_tables(mode)

@@ -7,11 +7,11 @@ row of the slot tables (its status, powers, locks, pending detections); `start` 
 `end` read and write those and the receivers' state in place. The frames on the air
 and those in their detection window are kept as slot lists in start order.
 
-A chunk's success is `netsim.error_rate.chunk_success_one`'s table lookup, in the same
-operations (``math`` in both). The numpy code evaluates more than ``_FEW`` chunks at
-once with numpy's vector functions and `numpy.interp`, which can round the last bit
-of a probability differently; a frame's outcome differs only if its error draw falls
-within that bit.
+A chunk's success is `netsim.error_rate.table_success`, the lookup
+`netsim.error_rate.chunk_success_one` makes too. The numpy code evaluates more than
+``_FEW`` chunks at once with numpy's vector functions and `numpy.interp`, which can
+round the last bit of a probability differently; a frame's outcome differs only if
+its error draw falls within that bit.
 
 `unit_disk_start` and `unit_disk_end` are `netsim.reception.UnitDiskReception`'s, node
 by node. Compiled by numba on first use, cached next to this file.
@@ -23,6 +23,8 @@ import math
 
 import numba
 import numpy as np
+
+from netsim.error_rate import table_success
 
 __all__ = ["end", "start", "unit_disk_end", "unit_disk_start"]
 
@@ -38,41 +40,6 @@ N_AIR, N_PENDING = range(2)
 
 # Reason codes (`netsim.radio`).
 _HALF_DUPLEX, _COLLISION, _SINR = 3, 4, 5
-_SIZE_THRESHOLD_BYTES = 400
-
-
-@numba.njit(cache=True, nogil=True)
-def _table_success(grid, per, off, k, snr, nbits):
-    """`netsim.error_rate._table_one` on table pair `k` (0: payload, 1: header)."""
-    size = max(1, nbits // 8)
-    if snr > 0.0:
-        snr_db = math.floor(100.0 * 10.0 * math.log10(snr) + 0.5) / 100.0
-    else:
-        snr_db = -math.inf
-    ref = 32 if size < _SIZE_THRESHOLD_BYTES else 1458
-    t = 2 * k + (0 if ref == 32 else 1)
-    lo = off[t]
-    hi = off[t + 1]
-    if snr_db < grid[lo]:
-        return 0.0
-    if snr_db >= grid[hi - 1]:
-        return 1.0
-    # bisect_right(grid, snr_db) - 1
-    a = lo
-    b = hi
-    while a < b:
-        mid = (a + b) // 2
-        if snr_db < grid[mid]:
-            b = mid
-        else:
-            a = mid + 1
-    i = a - 1
-    e = per[i] + (snr_db - grid[i]) * (per[i + 1] - per[i]) / (grid[i + 1] - grid[i])
-    if e >= 1.0:
-        return 0.0
-    if size != ref:
-        e = -math.expm1(size / ref * math.log1p(-e))
-    return 1.0 if e < 1e-5 else 1.0 - e
 
 
 @numba.njit(cache=True, nogil=True)
@@ -92,7 +59,7 @@ def _chunk_log(snr, begin_s, start_s, now, par, grid, per, off):
         overlap = min(end, payload_from) - max(begin, par[HEADER_FROM])
         bits = int(overlap * par[HEADER_RATE] + 1e-6) if overlap > 0.0 else 0
         if bits > 0:
-            total += _log(_table_success(grid, per, off, 1, snr, bits))
+            total += _log(table_success(grid, per, off, 1, snr, bits))
     overlap = end - max(begin, payload_from)
     if overlap > 0.0:
         if ofdm:
@@ -100,7 +67,7 @@ def _chunk_log(snr, begin_s, start_s, now, par, grid, per, off):
         else:
             bits = math.ceil(overlap * par[RATE] - 1e-6)
         if bits > 0:
-            total += _log(_table_success(grid, per, off, 0, snr, bits))
+            total += _log(table_success(grid, per, off, 0, snr, bits))
     return total
 
 
@@ -119,6 +86,19 @@ def _close_chunks(now, touched, fl, nb, par, grid, per, off):
                 snr, fl[CHUNK_START, i], fl[LOCK_START, i], now, par, grid, per, off
             )
         fl[CHUNK_START, i] = now
+
+
+@numba.njit(cache=True, nogil=True)
+def _drop(slots, counts, which, s):
+    """Remove slot `s` from `slots`, ``counts[which]`` long, in order; whether it was in."""
+    k = counts[which]
+    for j in range(k):
+        if slots[j] == s:
+            for m in range(j, k - 1):
+                slots[m] = slots[m + 1]
+            counts[which] = k - 1
+            return True
+    return False
 
 
 @numba.njit(cache=True, nogil=True)
@@ -141,10 +121,8 @@ def _resolve(now, fl, nb, par, st_status, st_power, st_lockable, st_pending, st_
     pd_snr = par[PD_SNR]
     while counts[N_PENDING] > 0 and st_detect[pending[0]] <= now:
         s = pending[0]
-        left = counts[N_PENDING] - 1
-        for j in range(left):
-            pending[j] = pending[j + 1]
-        counts[N_PENDING] = left
+        _drop(pending, counts, N_PENDING, s)
+        left = counts[N_PENDING]
         at = st_detect[s]
         for i in range(n):
             if not st_pending[s, i]:
@@ -256,24 +234,12 @@ def end(a, now, s, draws, fl, nb, lock_reason, par, grid, per, off, st_status, s
              st_detect, pending, counts)  # fmt: skip
     touched = st_power[s] > 0.0
     _close_chunks(now, touched, fl, nb, par, grid, per, off)
-    k = counts[N_PENDING]
-    for j in range(k):
-        if pending[j] == s:
-            for m in range(j, k - 1):
-                pending[m] = pending[m + 1]
-            counts[N_PENDING] = k - 1
-            for i in range(n):
-                if st_pending[s, i]:
-                    st_status[s, i] = _SINR
-                    st_pending[s, i] = False
-            break
-    k = counts[N_AIR]
-    for j in range(k):
-        if on_air[j] == s:
-            for m in range(j, k - 1):
-                on_air[m] = on_air[m + 1]
-            counts[N_AIR] = k - 1
-            break
+    if _drop(pending, counts, N_PENDING, s):
+        for i in range(n):
+            if st_pending[s, i]:
+                st_status[s, i] = _SINR
+                st_pending[s, i] = False
+    _drop(on_air, counts, N_AIR, s)
     nb[TRANSMITTING, a] = False
     # The sum of the powers still on the air, in their start order (no drift).
     k = counts[N_AIR]
