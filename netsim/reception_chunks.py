@@ -208,34 +208,15 @@ class ChunkedSinrReception(SinrReception):
         par[kernel.CAPTURE] = 0.0 if self.capture is None else self.capture
         par[kernel.CAPTURE_WINDOW] = self.capture_window_s
         grid, per, offsets = packed_tables(self.mode, self.header_mode)
-        self._state = (fl, nb, self.lock_reason, par, grid, per, offsets, *self._slots(capacity))
+        head = (fl, nb, self.lock_reason, par, grid, per, offsets)
+        self._state = head + kernel.slot_tables(capacity, n)
         self._free = list(range(capacity - 1, -1, -1))
-
-    def _slots(self, capacity: int) -> tuple[np.ndarray, ...]:
-        """Empty slot tables for `capacity` frames on the air."""
-        n = self.n
-        return (
-            np.zeros((capacity, n), dtype=np.int8),  # status
-            np.zeros((capacity, n)),  # power
-            np.zeros((capacity, n), dtype=bool),  # lockable
-            np.zeros((capacity, n), dtype=bool),  # pending
-            np.zeros(capacity),  # start time
-            np.zeros(capacity),  # end of the detection window
-            np.zeros(capacity, dtype=np.int64),  # the frames on the air, in start order
-            np.zeros(capacity, dtype=np.int64),  # those in their window, in start order
-            np.zeros(2, dtype=np.int64),  # how many of each
-        )
 
     def _grow(self) -> None:
         """Twice the slots: the tables copied, the new slots free."""
         assert self._state is not None
-        head, old = self._state[:7], self._state[7:]
-        capacity = old[0].shape[0]
-        new = self._slots(2 * capacity)
-        for table, rows in zip(new[:-1], old[:-1], strict=True):
-            table[:capacity] = rows
-        new[-1][:] = old[-1]
-        self._state = head + new
+        capacity = self._state[kernel.SLOTS_AT].shape[0]
+        self._state = kernel.grown(self._state)
         self._free = list(range(2 * capacity - 1, capacity - 1, -1))
 
     # Links: who is in range -------------------------------------------------------

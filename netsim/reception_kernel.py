@@ -26,7 +26,7 @@ import numpy as np
 
 from netsim.error_rate import table_success
 
-__all__ = ["end", "start", "unit_disk_end", "unit_disk_start"]
+__all__ = ["end", "grown", "slot_tables", "start", "unit_disk_end", "unit_disk_start"]
 
 # Rows of the receivers' float state.
 INTF, LOCK_SIG, LOCK_START, CHUNK_START, LOG_SUCCESS = range(5)
@@ -38,8 +38,38 @@ NOISE, PD_SNR, CERTAIN, PAYLOAD_FROM, HEADER_FROM, RATE, HEADER_RATE, OFDM, DETE
 # Entries of the counts.
 N_AIR, N_PENDING = range(2)
 
+# Where the slot tables start in the state tuple the kernels take (after the
+# receivers' floats and flags, their lock reasons, the parameters and the tables).
+SLOTS_AT = 7
+
 # Reason codes (`netsim.radio`).
 _HALF_DUPLEX, _COLLISION, _SINR = 3, 4, 5
+
+
+def slot_tables(capacity: int, n: int) -> tuple[np.ndarray, ...]:
+    """Empty slot tables for `capacity` frames on the air among `n` nodes."""
+    return (
+        np.zeros((capacity, n), dtype=np.int8),  # status
+        np.zeros((capacity, n)),  # power
+        np.zeros((capacity, n), dtype=bool),  # lockable
+        np.zeros((capacity, n), dtype=bool),  # pending
+        np.zeros(capacity),  # start time
+        np.zeros(capacity),  # end of the detection window
+        np.zeros(capacity, dtype=np.int64),  # the frames on the air, in start order
+        np.zeros(capacity, dtype=np.int64),  # those in their window, in start order
+        np.zeros(2, dtype=np.int64),  # how many of each
+    )
+
+
+def grown(state: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+    """`state` with twice the slots: the tables copied, the new rows empty."""
+    head, old = state[:SLOTS_AT], state[SLOTS_AT:]
+    capacity, n = old[0].shape
+    new = slot_tables(2 * capacity, n)
+    for table, rows in zip(new[:-1], old[:-1], strict=True):
+        table[:capacity] = rows
+    new[-1][:] = old[-1]
+    return head + new
 
 
 @numba.njit(cache=True, nogil=True)

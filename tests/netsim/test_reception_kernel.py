@@ -12,6 +12,7 @@ import pytest
 from netsim.mobility import RandomWaypoint
 from netsim.reception import UnitDiskReception
 from netsim.reception_chunks import ChunkedSinrReception
+from netsim.reception_kernel import SLOTS_AT
 from tests.netsim.conftest import frame_trace
 
 WIFI = {"preset": "wifi-6mbps"}
@@ -65,7 +66,7 @@ def test_compiled_frames_have_every_outcome_of_the_numpy_code(
 
 def test_slots_grow_past_the_first_capacity_when_many_frames_are_on_the_air(monkeypatch):
     compiled, counts, reception = _run(WIFI, 120, True, "rounds", seed=1)
-    assert reception._state[7].shape[0] >= 32  # more than 16 frames on the air at once
+    assert reception._state[SLOTS_AT].shape[0] >= 32  # more than 16 frames on the air at once
     monkeypatch.setattr(ChunkedSinrReception, "reference", True)
     reference, reference_counts, _ = _run(WIFI, 120, True, "rounds", seed=1)
     assert counts == reference_counts
