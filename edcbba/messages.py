@@ -73,15 +73,14 @@ def state_digest(bids: np.ndarray, winners: np.ndarray) -> int:
 def row_digests(bids: np.ndarray, winners: np.ndarray, rows: np.ndarray) -> np.ndarray:
     """128-bit hashes of the (y, z) rows ``rows`` of the team's arrays: (len(rows), 2) uint64.
 
-    Equal rows hash equal; two different rows collide with probability 2^-128, so the
-    consensus phase takes equal hashes for equal views (`edcbba.sync.apply_broadcasts`).
+    Equal rows hash equal; two different rows collide with probability about 2^-128, so
+    the consensus phase takes equal hashes for equal views
+    (`edcbba.sync.apply_broadcasts`). The hash is `edcbba.core.row_hash.row_hashes`'.
     """
-    out = np.empty((len(rows), 2), dtype=np.uint64)
-    for n, row in enumerate(rows.tolist()):
-        h = hashlib.blake2b(bids[row].tobytes(), digest_size=16)
-        h.update(winners[row].tobytes())
-        out[n] = np.frombuffer(h.digest(), dtype=np.uint64)
-    return out
+    # Imported here: numba's import is heavy, and only the sync consensus hashes rows.
+    from edcbba.core.row_hash import row_hashes  # noqa: PLC0415
+
+    return row_hashes(bids, winners, rows)
 
 
 def encode_digest(sender: int, digest: int) -> bytes:
