@@ -60,6 +60,10 @@ class World:
 #: float64, so that its temporaries stay in cache.
 GRID_CELLS = 1 << 18
 
+#: Tasks per agent whose gains `TimeDiscountedReward.best_additions` computes first: those
+#: of the largest bounds (`edcbba.core.gains_kernel.screen`).
+FIRST_TASKS = 4
+
 
 class TimeDiscountedReward:
     """The default score of DESIGN.md, with distances precomputed once per world."""
@@ -185,7 +189,10 @@ class TimeDiscountedReward:
         ``bids[agents[a]]``, ``winners[agents[a]]``. Its gains are `marginal_gains`',
         bit for bit, computed only for the tasks whose `reach_bounds` reaches its bid
         (no other can beat it), the choice made in the same compiled loop
-        (`edcbba.core.gains_kernel.best_additions`).
+        (`edcbba.core.gains_kernel.best_additions`). Of those, the `FIRST_TASKS` of the
+        largest bounds on their gain come first (`edcbba.core.gains_kernel.screen`, no
+        exponential computed), then only the tasks whose bound reaches the best gain
+        found: every other gain is smaller, so the choice is the one over every task.
 
         Returns:
             Per agent: the task (-1: none beats its view with a positive gain), its
@@ -236,14 +243,19 @@ class TimeDiscountedReward:
             rewards = np.where(real, self._values[path_idx] * np.exp(-lam * times), 0.0)
             # Padding at the end of the path: zeros that the reversed cumulative sum passes.
             after = np.ascontiguousarray(np.cumsum(rewards[:, ::-1], axis=1)[:, ::-1])
-            own, later, own_at, later_at = gains_kernel.exponents(
-                who, path_idx, lengths, times, speeds, self._available_s, self._durations,
-                self._agent_task_m, self._task_task_m, lam, columns, column_start,
-            )  # fmt: skip
-            task[part], gain[part], position[part] = gains_kernel.best_additions(
-                np.exp(own), np.expm1(later), own_at, later_at, after, self._values,
-                path_idx, lengths, columns, column_start, who, bids, winners, NO_WINNER,
-            )  # fmt: skip
+            grid = (who, path_idx, lengths, times, speeds, self._available_s, self._durations,
+                    self._agent_task_m, self._task_task_m, lam)  # fmt: skip
+            # The likeliest tasks first; then only those whose bound reaches the best
+            # gain they gave (every other has a smaller gain, so cannot be chosen).
+            first, first_start, rest, rest_start, rest_bound = gains_kernel.screen(
+                *grid, columns, column_start, self._values, bids, after, bounds, FIRST_TASKS
+            )
+            chosen = self._choice(grid, after, first, first_start, bids, winners)
+            more, more_start = gains_kernel.reaching(rest, rest_start, rest_bound, *chosen[:2])
+            if more.size:
+                chosen = _better(chosen, self._choice(grid, after, more, more_start, bids,
+                                                      winners))  # fmt: skip
+            task[part], gain[part], position[part] = chosen
 
         # In chunks whose grids stay in cache, at least one a thread; each writes only
         # its own rows' slots.
@@ -251,6 +263,18 @@ class TimeDiscountedReward:
         chunk = max(1, min(GRID_CELLS // ((longest + 1) * n_tasks), -(-len(rows) // count)))
         threads.map_parts(choose, [rows[s : s + chunk] for s in range(0, len(rows), chunk)], count)
         return task, gain, position
+
+    def _choice(self, grid, after, columns, column_start, bids, winners):
+        """`gains_kernel.best_additions` over these tasks of each row: (task, gain, stop)."""
+        from edcbba.core import gains_kernel  # noqa: PLC0415
+        from edcbba.core.state import NO_WINNER  # noqa: PLC0415
+
+        own, later, own_at, later_at = gains_kernel.exponents(*grid, columns, column_start)
+        who, path_idx, lengths = grid[:3]
+        return gains_kernel.best_additions(
+            np.exp(own), np.expm1(later), own_at, later_at, after, self._values, path_idx,
+            lengths, columns, column_start, who, bids, winners, NO_WINNER,
+        )  # fmt: skip
 
     def _gains(self, agent: int, path: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
         speed = float(self.world.agent_speeds_mps[agent])
@@ -287,3 +311,15 @@ class TimeDiscountedReward:
         best = gains[positions, np.arange(gains.shape[1])]
         best[list(path)] = 0.0
         return best, positions
+
+
+def _better(a, b):
+    """Per row, the better of two (task, gain, stop) choices over disjoint tasks.
+
+    The greater gain, the lower task on ties (-1: none): one choice over both.
+    """
+    task_a, gain_a, _ = a
+    task_b, gain_b, _ = b
+    tie = (gain_b == gain_a) & (task_b < task_a)
+    take_b = (task_b >= 0) & ((task_a < 0) | (gain_b > gain_a) | tie)
+    return tuple(np.where(take_b, y, x) for x, y in zip(a, b, strict=True))

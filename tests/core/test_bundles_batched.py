@@ -14,6 +14,8 @@ import dataclasses
 import numpy as np
 import pytest
 
+from edcbba.core import gains_kernel
+from edcbba.core import score as score_module
 from edcbba.core.bundle import build_bundle, build_bundles
 from edcbba.core.score import TimeDiscountedReward
 from edcbba.core.state import NO_WINNER, TeamState
@@ -65,10 +67,18 @@ def _rule_choice(score, i, path, bids, winners):
     return (j, g[j], where[j]) if beats[j] and g[j] > 0.0 else None
 
 
+@pytest.mark.parametrize("first", [0, 1, 4])
 @pytest.mark.parametrize("varied", [False, True])
 @pytest.mark.parametrize("seed", range(8))
-def test_the_task_taken_next_is_build_bundles_choice_from_every_gain(seed, varied):
-    """`best_additions` against `build_bundle`'s rule on every task's `marginal_gains`."""
+def test_the_task_taken_next_is_build_bundles_choice_from_every_gain(
+    seed, varied, first, monkeypatch
+):
+    """`best_additions` against `build_bundle`'s rule on every task's `marginal_gains`.
+
+    With ``first`` 0 every candidate's gains are computed in the second pass; with 1
+    the first pass often misses the choice, and the second must find it.
+    """
+    monkeypatch.setattr(score_module, "FIRST_TASKS", first)
     rng = np.random.default_rng(seed)
     n_agents, n_tasks = 9, 40
     world = _world(rng, n_agents, n_tasks, varied, twins=seed % 2 == 1)
@@ -99,6 +109,71 @@ def test_no_gain_exceeds_its_reach_bound(seed, varied):
         for _ in range(5):
             path = [int(t) for t in rng.permutation(30)[: rng.integers(0, 6)]]
             assert np.all(score.marginal_gains(i, path)[0] < bounds[i])
+
+
+def _screened(score, agents, paths, bids, first_count):
+    """`gains_kernel.screen` on these rows, set out as `best_additions` sets them out."""
+    world = score.world
+    lengths = np.array([len(p) for p in paths], dtype=np.int64)
+    path_idx = np.zeros((len(paths), max(1, int(lengths.max()))), dtype=np.int64)
+    for n, path in enumerate(paths):
+        path_idx[n, : len(path)] = path
+    who = np.asarray(agents, dtype=np.int64)
+    speeds = world.agent_speeds_mps[who].astype(np.float64)
+    available = (
+        np.zeros(world.n_agents) if world.agent_available_s is None else world.agent_available_s
+    )
+    available = np.asarray(available, dtype=np.float64)
+    durations = world.task_durations_s.astype(np.float64)
+    agent_task_m = np.linalg.norm(
+        world.agent_positions_m[:, None] - world.task_positions_m[None], axis=2
+    )
+    task_task_m = np.linalg.norm(
+        world.task_positions_m[:, None] - world.task_positions_m[None], axis=2
+    )
+    times = gains_kernel.arrival_times(who, path_idx, lengths, speeds, available, durations,
+                                       agent_task_m, task_task_m)  # fmt: skip
+    lam = world.discount_per_s
+    values = world.task_values.astype(np.float64)
+    real = np.arange(path_idx.shape[1])[None, :] < lengths[:, None]
+    rewards = np.where(real, values[path_idx] * np.exp(-lam * times), 0.0)
+    after = np.ascontiguousarray(np.cumsum(rewards[:, ::-1], axis=1)[:, ::-1])
+    reach = score.reach_bounds(np.arange(world.n_agents))
+    compatible = np.ones((1, 1), dtype=bool)
+    columns, column_start = gains_kernel.candidates(who, path_idx, lengths, bids, reach,
+                                                    compatible, False)  # fmt: skip
+    return gains_kernel.screen(who, path_idx, lengths, times, speeds, available, durations,
+                               agent_task_m, task_task_m, lam, columns, column_start, values,
+                               bids, after, reach, first_count), columns, column_start  # fmt: skip
+
+
+@pytest.mark.parametrize("varied", [False, True])
+@pytest.mark.parametrize("seed", range(6))
+def test_no_gain_exceeds_its_screen_bound(seed, varied):
+    """The screen's bound on a task's gain, with no exponential computed, is never below
+    the gain at any stop: the tasks it leaves out cannot be chosen."""
+    rng = np.random.default_rng(300 + seed)
+    n_agents, n_tasks = 7, 40
+    world = _world(rng, n_agents, n_tasks, varied, twins=seed % 2 == 1)
+    score = TimeDiscountedReward(world)
+    agents = [i for i in range(n_agents) for _ in range(4)]
+    paths = [[int(t) for t in rng.permutation(n_tasks)[: rng.integers(1, 6)]] for _ in agents]
+    bids = np.zeros((n_agents, n_tasks))  # nothing dropped: every candidate has a bound
+    (first, _, rest, rest_start, bound), columns, column_start = _screened(
+        score, agents, paths, bids, 0
+    )
+    assert first.size == 0
+    np.testing.assert_array_equal(rest, columns)
+    np.testing.assert_array_equal(rest_start, column_start)
+    for a, (i, path) in enumerate(zip(agents, paths, strict=True)):
+        mine = slice(rest_start[a], rest_start[a + 1])
+        gains = score.marginal_gains(i, path)[0][rest[mine]]
+        assert np.all(gains <= bound[mine])
+        assert np.all(np.isfinite(bound[mine]))
+    # Tighter than the reach bound it starts from: it counts the detour's cost.
+    reach = score.reach_bounds(np.arange(n_agents))
+    rows = np.repeat(np.asarray(agents), np.diff(rest_start))
+    assert np.median(bound / reach[rows, rest]) < 0.9
 
 
 @pytest.mark.parametrize(("n_agents", "n_tasks", "k", "threads"),
