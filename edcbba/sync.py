@@ -284,11 +284,35 @@ def _moved(team: TeamState, bids_before: np.ndarray, winners_before: np.ndarray)
     )
 
 
-def _digest_checks(team: TeamState, heard: _Heard, overhears: bool):
+class OwnDigests:
+    """Each agent's `state_digest`, hashed again only after its row may have changed."""
+
+    def __init__(self, team: TeamState) -> None:
+        self.team = team
+        self._digests: list[int | None] = [None] * len(team.agents)
+
+    def changed(self, agents: Sequence[int]) -> None:
+        """These agents' rows may have been written since their digests were taken."""
+        for i in agents:
+            self._digests[i] = None
+
+    def of(self, i: int) -> int:
+        """Agent ``i``'s digest of its current (y, z)."""
+        digest = self._digests[i]
+        if digest is None:
+            team = self.team
+            digest = self._digests[i] = state_digest(team.winning_bids[i], team.winners[i])
+        return digest
+
+
+def _digest_checks(
+    team: TeamState, heard: _Heard, overhears: bool, own_digests: OwnDigests | None = None
+):
     """What each agent's digests and overheard full messages show of its state.
 
     Per agent: a digest it heard differs from its own state's; all it heard matched;
     and, if ``overhears``, whose messages (digests or full) carried its own state.
+    ``own_digests``: the agents' digests, kept up to date by the caller.
     """
     n_agents = len(team.agents)
     mismatch = np.zeros(n_agents, dtype=bool)
@@ -297,7 +321,8 @@ def _digest_checks(team: TeamState, heard: _Heard, overhears: bool):
     bids, winners = team.winning_bids, team.winners
     for i, beacons in enumerate(heard.digests):
         if beacons:
-            own = state_digest(bids[i], winners[i])
+            own = (state_digest(bids[i], winners[i]) if own_digests is None
+                   else own_digests.of(i))  # fmt: skip
             mismatch[i] = any(m.digest != own for m in beacons)
             matched[i] = not mismatch[i]
             if overhears:
@@ -358,6 +383,7 @@ def _observe(
     round_index: int,
     live: np.ndarray | None = None,
     touched: np.ndarray | None = None,
+    own_digests: OwnDigests | None = None,
 ) -> tuple[_Observed, tuple[np.ndarray, np.ndarray]]:
     """What every agent observes once its bundle is built, and the state its messages carry.
 
@@ -366,6 +392,7 @@ def _observe(
     ``touched``: the only agents whose rows this round may have written (consensus or
     bundle); every other row is the previous round's, which equals ``last`` (it was
     taken then, or no row differed from it), so only these are compared.
+    ``own_digests``: the agents' digests, up to date (`OwnDigests`).
     """
     last_bids, last_winners = last
     if touched is None:
@@ -383,7 +410,7 @@ def _observe(
     if changed.any():
         # New arrays, never mutated: sent payloads may keep views of their rows.
         last = (team.winning_bids.copy(), team.winners.copy())
-    mismatch, matched, consistent = _digest_checks(team, heard, features.overhears)
+    mismatch, matched, consistent = _digest_checks(team, heard, features.overhears, own_digests)
     seen = _Observed(round_index, changed, heard.stale, mismatch, covered, matched, consistent)
     return seen, last
 
@@ -396,6 +423,7 @@ def _send_phase(
     last_state: tuple[np.ndarray, np.ndarray],
     agents: Sequence[int] | None = None,
     full_bytes: int | None = None,
+    own_digests: OwnDigests | None = None,
 ) -> tuple[int, int, int, list[int]]:
     """Each agent asks its protocol what to send and sends it.
 
@@ -407,6 +435,7 @@ def _send_phase(
         last_state: the bids and winners the full messages carry.
         agents: who may send (mission mode: the live agents); default every agent.
         full_bytes: a full message's size, if not ``ctx.sizes.full`` (mission mode).
+        own_digests: the agents' digests, up to date (`OwnDigests`), if kept.
 
     Returns:
         Full messages, digests and bytes sent, and the agents that sent.
@@ -440,7 +469,10 @@ def _send_phase(
             bytes_sent += full_size
             senders.append(i)
         elif action == digest_only:
-            digest = state_digest(team.winning_bids[i], team.winners[i])
+            if own_digests is None:
+                digest = state_digest(team.winning_bids[i], team.winners[i])
+            else:
+                digest = own_digests.of(i)
             sends.append((i, DigestMessage(i, digest, round_index), sizes.digest))
             digests_sent += 1
             bytes_sent += sizes.digest
@@ -464,6 +496,7 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
     bulk = _bulk_reader(ctx, features)
     # On the deliveries' path the compiled consensus compares rows by hash too.
     hashes = bulk if bulk is not None or ctx.clock is not None else RowHashes.of_team(team)
+    own_digests = OwnDigests(team)
     round_index = 0
     while True:
         heard = _consensus_phase(ctx, features, round_index, bulk=bulk, hashes=hashes)
@@ -472,7 +505,9 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
         build_timed(ctx, dirty.tolist())
         if ctx.clock is not None:
             ctx.clock.close_round()
-        seen, last = _observe(team, features, heard, last, round_index, touched=dirty)
+        own_digests.changed(dirty.tolist())
+        seen, last = _observe(team, features, heard, last, round_index, touched=dirty,
+                              own_digests=own_digests)  # fmt: skip
         if hashes is not None:
             # Every row consensus or a bundle changed (a row changed and changed back
             # keeps its hash).
@@ -486,7 +521,7 @@ def sync_team(ctx: RunContext, monitor: SyncMonitor):
             if bulk is not None:
                 bulk.flush(team)
             return
-        sent = _send_phase(ctx, features, states, seen, last)
+        sent = _send_phase(ctx, features, states, seen, last, own_digests=own_digests)
         monitor.count_sent(*sent[:3])
         yield ctx.env.timeout(ctx.round_s)
         round_index += 1
