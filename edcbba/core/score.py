@@ -169,8 +169,9 @@ class TimeDiscountedReward:
         cache = self._bounds
         if cache is None:
             cache = self._bounds = np.full(self._agent_task_m.shape, np.nan)
-        missing = [i for i in np.unique(agents).tolist() if np.isnan(cache[i, 0])]
-        if missing:
+        rows = np.unique(agents)
+        missing = rows[np.isnan(cache[rows, 0])]
+        if missing.size:
             speed = self.world.agent_speeds_mps[missing][:, None]
             reach_s = self._available[missing][:, None] + self._agent_task_m[missing] / speed
             cache[missing] = self._values * np.exp(-self._discount * reach_s) * (1 + 1e-9) + 1e-9
