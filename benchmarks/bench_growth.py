@@ -9,8 +9,8 @@ the median of 5 runs, since t(50) is a tenth of a second). A second table holds 
 and varies N_t (CBBA): memory against the tasks. Usage:
 python benchmarks/bench_growth.py [--agents 25 50 100 200 400 1000] [--protocols cbba ...]
     [--digest-up-to 1000] [--repeats 5] [--tasks-at 100 --tasks 100 200 400 800 1600]
-The default takes about 11 minutes on 2 cores (N_a = 1000: about 2 min for CBBA and for
-ED-CBBA, 3 min for ed-cbba-digest).
+The default takes about 7 minutes on 2 cores (N_a = 1000: 1.3-1.6 min for CBBA, 1.2 min
+for ED-CBBA, 2.5 min for ed-cbba-digest).
 """
 
 from __future__ import annotations
@@ -67,7 +67,7 @@ def main() -> None:
     parser.add_argument("--agents", type=int, nargs="+", default=[25, 50, 100, 200, 400, 1000])
     parser.add_argument("--protocols", nargs="+", default=["cbba", "ed-cbba", "ed-cbba-digest"])
     parser.add_argument("--digest-up-to", type=int, default=1000,
-                        help="largest N_a for ed-cbba-digest (N_a = 1000 takes about 3 min)")
+                        help="largest N_a for ed-cbba-digest (N_a = 1000 takes about 2.5 min)")
     parser.add_argument("--repeats", type=int, default=5,
                         help="runs timed (the median) up to N_a = 200; one above")  # fmt: skip
     parser.add_argument("--tasks-at", type=int, default=100, help="N_a of the tasks table")
