@@ -28,6 +28,7 @@ __all__ = [
     "apply_round",
     "equal_rows",
     "longest_hops",
+    "relayed_only",
     "would_change_rows",
 ]
 
@@ -432,6 +433,61 @@ def equal_rows(bids_a, winners_a, rows_a, bids_b, winners_b, rows_b):
             if winners_a[a, j] != winners_b[b, j] or bids_a[a, j] != bids_b[b, j]:
                 out[p] = False
                 break
+    return out
+
+
+def relayed_only(agents, bids, winners, last_bids, last_winners, causes):
+    """Per agent, did its (y, z) move only to entries its causing messages carried?
+
+    Agent ``agents[a]``'s row against its ``last`` row: each entry that moved must not
+    name the agent before or after (its own bids are news) and must equal that entry
+    of one of its messages; ``causes[a]``: the messages, each (y, z, s) snapshot and
+    sender. One compiled loop, each moved entry's messages looked at until one carries
+    it (`edcbba.protocols.features.covered_relays`' first two tests).
+    """
+    snapshots: dict[int, int] = {}
+    arrays: list[tuple[np.ndarray, np.ndarray]] = []
+    start = np.zeros(len(agents) + 1, dtype=np.int64)
+    which, rows = [], []
+    for a, messages in enumerate(causes):
+        for message in messages:
+            snapshot = message.payload.snapshot
+            key = snapshots.setdefault(id(snapshot[0]), len(arrays))
+            if key == len(arrays):  # one array type for the tuples the loop indexes
+                arrays.append(tuple(np.ascontiguousarray(x) for x in snapshot[:2]))
+            which.append(key)
+            rows.append(message.payload.sender)
+        start[a + 1] = len(rows)
+    return _relayed_only(np.asarray(agents, dtype=np.int64), bids, winners, last_bids,
+                         last_winners, start, np.array(which, dtype=np.int64),
+                         np.array(rows, dtype=np.int64), tuple(a[0] for a in arrays),
+                         tuple(a[1] for a in arrays))  # fmt: skip
+
+
+@numba.njit(cache=True, nogil=True)
+def _relayed_only(agents, bids, winners, last_bids, last_winners, start, which, rows,
+                  snapshot_bids, snapshot_winners):  # fmt: skip
+    out = np.zeros(agents.shape[0], dtype=np.bool_)
+    for a in range(agents.shape[0]):
+        i = agents[a]
+        carried = True
+        for j in range(bids.shape[1]):
+            z, y = winners[i, j], bids[i, j]
+            if z == last_winners[i, j] and y == last_bids[i, j]:
+                continue
+            if z == i or last_winners[i, j] == i:
+                carried = False
+                break
+            found = False
+            for c in range(start[a], start[a + 1]):
+                k, r = which[c], rows[c]
+                if snapshot_winners[k][r, j] == z and snapshot_bids[k][r, j] == y:
+                    found = True
+                    break
+            if not found:
+                carried = False
+                break
+        out[a] = carried
     return out
 
 

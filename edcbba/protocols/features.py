@@ -187,24 +187,19 @@ def covered_relays(
     came from the messages in ``causes``; it is covered if every neighbour the agent
     knows of is a neighbour (by that sender's own report) of every one of those senders.
     """
+    # Imported here: numba's import is heavy, and a run without pruning skips it.
+    from edcbba.core.consensus_kernel import relayed_only  # noqa: PLC0415
+
     covered = np.zeros(len(team.agents), dtype=bool)
-    for i in np.flatnonzero(changed):
-        senders = causes[i]
-        if not senders:
-            continue
-        mine = (team.winners[i] == i) | (last_winners[i] == i)
-        moved = (team.winners[i] != last_winners[i]) | (team.winning_bids[i] != last_bids[i])
-        if np.any(mine & moved):
-            continue
-        # Only entries taken as they were sent: a reset, or a mix of entries that no
-        # message carried, is this agent's own news.
-        carried = np.zeros(moved.shape, dtype=bool)
-        for message in senders:
-            bids_k, winners_k, _ = message.payload.arrays()
-            carried |= (winners_k == team.winners[i]) & (bids_k == team.winning_bids[i])
-        if np.any(moved & ~carried):
-            continue
-        covered[i] = all(_heard_by_others(message, heard[i]) for message in senders)
+    agents = [i for i in np.flatnonzero(changed).tolist() if causes[i]]
+    if not agents:
+        return covered
+    # Own news, or an entry no message carried as it is now (a reset, or a mix): not
+    # covered. The others, if every neighbour heard every one of those senders.
+    relayed = relayed_only(agents, team.winning_bids, team.winners, last_bids, last_winners,
+                           [causes[i] for i in agents])  # fmt: skip
+    for i in np.asarray(agents)[relayed].tolist():
+        covered[i] = all(_heard_by_others(message, heard[i]) for message in causes[i])
     return covered
 
 

@@ -174,3 +174,60 @@ def test_stale_evidence_is_the_last_earlier_broadcasts_would_change():
                 history.sent(sent)
                 kept[int(agent)].append(sent)
         assert flagged
+
+
+def _covered_by_rule(team, changed, last_bids, last_winners, causes, heard):
+    """`covered_relays`' rule entry by entry, in numpy: the reference for the loop."""
+    covered = np.zeros(len(team.agents), dtype=bool)
+    for i in np.flatnonzero(changed):
+        if not causes[i]:
+            continue
+        mine = (team.winners[i] == i) | (last_winners[i] == i)
+        moved = (team.winners[i] != last_winners[i]) | (team.winning_bids[i] != last_bids[i])
+        carried = np.zeros(moved.shape, dtype=bool)
+        for message in causes[i]:
+            bids_k, winners_k, _ = message.payload.arrays()
+            carried |= (winners_k == team.winners[i]) & (bids_k == team.winning_bids[i])
+        if np.any(mine & moved) or np.any(moved & ~carried):
+            continue
+        covered[i] = all(
+            not np.any(np.delete(heard[i], m.sender) & ~np.delete(m.payload.neighbours, m.sender))
+            for m in causes[i]
+        )
+    return covered
+
+
+def test_the_compiled_rule_is_the_rule_on_random_teams_and_two_snapshots():
+    rng = np.random.default_rng(5)
+    n, n_tasks = 12, 9
+    found = set()
+    for _ in range(60):
+        team = TeamState.initial(n, n_tasks)
+        snapshots = []
+        for _ in range(2):  # this round's messages and a late one's
+            winners = rng.integers(-1, n, (n, n_tasks))
+            bids = np.where(winners == NO_WINNER, 0.0, rng.choice([3.0, 5.0, 7.0], (n, n_tasks)))
+            snapshots.append((bids, winners, np.zeros((n, n))))
+        last_bids = rng.choice([0.0, 3.0], (n, n_tasks))
+        last_winners = np.where(last_bids == 0.0, NO_WINNER, rng.integers(0, n, (n, n_tasks)))
+        heard = rng.uniform(size=(n, n)) < 0.4
+        causes = [[] for _ in range(n)]
+        for i in range(n):
+            team.winning_bids[i], team.winners[i] = last_bids[i], last_winners[i]
+            for sender in rng.choice(n, rng.integers(0, 4), replace=False).tolist():
+                snapshot = snapshots[int(rng.integers(2))]
+                reported = rng.uniform(size=n) < 0.8
+                causes[i].append(Delivery(sender, i, StateMessage(snapshot, sender, 0, reported),
+                                          100, 0.0, 0.5))  # fmt: skip
+                # Take some entries as this message sent them.
+                taken = rng.uniform(size=n_tasks) < 0.3
+                team.winning_bids[i, taken] = snapshot[0][sender, taken]
+                team.winners[i, taken] = snapshot[1][sender, taken]
+            if rng.uniform() < 0.2:  # an entry no message carried
+                team.winning_bids[i, 0], team.winners[i, 0] = 1.0, n - 1
+        changed = (team.winning_bids != last_bids).any(1) | (team.winners != last_winners).any(1)
+        want = _covered_by_rule(team, changed, last_bids, last_winners, causes, heard)
+        got = covered_relays(team, changed, last_bids, last_winners, causes, heard)
+        np.testing.assert_array_equal(got, want)
+        found.update(want.tolist())
+    assert found == {True, False}
