@@ -109,8 +109,10 @@ BOUND_MARGIN = 1e-9
 #: infinities and NaNs that mark tasks stay meaningful.
 _LOOSE = {"contract", "reassoc", "arcp", "nsz"}
 
-#: An exponent above this is no rounding error: `screen` gives up its bound there.
-_ROUNDING = 1e-6
+#: An exponent above 0 by more than this is no rounding error (that is about 1e-13
+#: here): `screen` gives up its bound there. Up to it, counting the exponent as 0 loses
+#: at most this much of the value, which `BOUND_MARGIN` covers.
+_ROUNDING = 1e-10
 
 
 @numba.njit(cache=True, nogil=True, fastmath=_LOOSE)
