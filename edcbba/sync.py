@@ -312,17 +312,17 @@ def _digest_checks(
 
     Per agent: a digest it heard differs from its own state's; all it heard matched;
     and, if ``overhears``, whose messages (digests or full) carried its own state.
-    ``own_digests``: the agents' digests, kept up to date by the caller.
+    ``own_digests``: the agents' digests, kept up to date by the caller (default: each
+    hashed now).
     """
     n_agents = len(team.agents)
     mismatch = np.zeros(n_agents, dtype=bool)
     matched = np.zeros(n_agents, dtype=bool)
     consistent: list[frozenset[int]] = [frozenset()] * n_agents
-    bids, winners = team.winning_bids, team.winners
+    own_digests = OwnDigests(team) if own_digests is None else own_digests
     for i, beacons in enumerate(heard.digests):
         if beacons:
-            own = (state_digest(bids[i], winners[i]) if own_digests is None
-                   else own_digests.of(i))  # fmt: skip
+            own = own_digests.of(i)
             mismatch[i] = any(m.digest != own for m in beacons)
             matched[i] = not mismatch[i]
             if overhears:
@@ -435,7 +435,8 @@ def _send_phase(
         last_state: the bids and winners the full messages carry.
         agents: who may send (mission mode: the live agents); default every agent.
         full_bytes: a full message's size, if not ``ctx.sizes.full`` (mission mode).
-        own_digests: the agents' digests, up to date (`OwnDigests`), if kept.
+        own_digests: the agents' digests, up to date (`OwnDigests`; default: each
+            hashed now).
 
     Returns:
         Full messages, digests and bytes sent, and the agents that sent.
@@ -444,6 +445,7 @@ def _send_phase(
     full_size = sizes.full if full_bytes is None else full_bytes
     round_index = seen.round_index
     full_sent = digests_sent = bytes_sent = 0
+    own_digests = OwnDigests(team) if own_digests is None else own_digests
     senders: list[int] = []
     sends: list[tuple[int, object, int]] = []
     snapshot = None
@@ -469,10 +471,7 @@ def _send_phase(
             bytes_sent += full_size
             senders.append(i)
         elif action == digest_only:
-            if own_digests is None:
-                digest = state_digest(team.winning_bids[i], team.winners[i])
-            else:
-                digest = own_digests.of(i)
+            digest = own_digests.of(i)
             sends.append((i, DigestMessage(i, digest, round_index), sizes.digest))
             digests_sent += 1
             bytes_sent += sizes.digest
