@@ -179,7 +179,7 @@ def screen(agents, path_idx, lengths, times, speeds, available, durations, agent
         start, end = column_start[a], column_start[a + 1]
         unbounded = False
         for n in range(lengths[a]):
-            unbounded |= after[a, n] < 0.0
+            unbounded |= not after[a, n] >= 0.0  # negative, or NaN
         # Bounds need no exact arithmetic: a multiplication for each division by v.
         per_m = 1.0 / speeds[a]
         length = lengths[a]
@@ -199,21 +199,24 @@ def screen(agents, path_idx, lengths, times, speeds, available, durations, agent
             r = reach[agent, t]
             to_t = straight[t]
             best = -np.inf
-            worst = -np.inf
+            # No NaN anywhere and no exponent above 0 beyond rounding (comparisons with
+            # NaN are false, so a NaN clears it too).
+            sound = True
             for n in range(length + 1):
                 here = stop_at[n]
                 leg = to_t if here < 0 else task_task_m[here, t]
                 # own - r: the later departure, and the leg against the straight one.
                 slower = stop_shift[n] + neg * (leg - to_t) * per_m
                 bound = r * _exp_above(slower) + BOUND_MARGIN * (r + stop_tail[n])
-                worst = max(worst, slower)
+                sound &= slower <= _ROUNDING
                 if n < length:
                     later = neg * ((leg + task_task_m[stop_next[n], t] - stop_old[n]) * per_m
                                    + durations[t])  # fmt: skip
                     bound += stop_tail[n] * (_exp_above(later) - 1.0)
-                    worst = max(worst, later)
+                    sound &= later <= _ROUNDING
+                sound &= bound == bound
                 best = max(best, bound)
-            top[t] = np.inf if worst > _ROUNDING else best
+            top[t] = best if sound else np.inf
         # The kept candidates (bound at least the bid), the first among them.
         leading = 0
         for c in range(start, end):
