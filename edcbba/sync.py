@@ -24,8 +24,9 @@ import numpy as np
 
 from edcbba.core.bundle import build_bundle, build_bundles, release_outbid
 from edcbba.core.consensus import apply_messages_batch
-from edcbba.core.consensus_kernel import apply_pairs, equal_rows
+from edcbba.core.consensus_kernel import apply_pairs
 from edcbba.core.convergence import team_converged
+from edcbba.core.evidence_kernel import equal_rows
 from edcbba.core.state import TeamState
 from edcbba.messages import (
     DeliveredStates,

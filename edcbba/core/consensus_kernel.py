@@ -9,8 +9,9 @@ round's many small messages numpy's fixed cost per call would dominate
 (`benchmarks/README.md`). The pairs are taken by block of senders, each receiver's in
 their order, so that the rows a block reads stay in the cache. Compiled by numba on
 first use, cached next to this file. The whole broadcasts' path (`apply_round`) takes
-Table 1 as written; the deliveries' path (`apply_pairs`) and `would_change_rows` also
-break ties as `edcbba.core.consensus.tie_updates` does, where asked.
+Table 1 as written; the deliveries' path (`apply_pairs`) also breaks ties as
+`edcbba.core.consensus.tie_updates` does, where asked. The protocols' own tests of the
+same rows (stale evidence, overhearing, relay pruning) are `edcbba.core.evidence_kernel`.
 """
 
 from __future__ import annotations
@@ -22,15 +23,7 @@ from edcbba.core import threads
 from edcbba.core.consensus import _TABLE, NOBODY, OTHER, RECEIVER, RESET, SENDER, UPDATE
 from edcbba.core.state import NO_WINNER
 
-__all__ = [
-    "BLOCK_SENDERS",
-    "apply_pairs",
-    "apply_round",
-    "equal_rows",
-    "longest_hops",
-    "relayed_only",
-    "would_change_rows",
-]
+__all__ = ["BLOCK_SENDERS", "apply_pairs", "apply_round", "longest_hops"]
 
 BLOCK_SENDERS = 32
 """Senders whose messages a round's loop takes together (their rows held in the cache).
@@ -375,120 +368,6 @@ def _apply_pairs(team, receivers, senders, rows, received_s, digests, sender_has
         agents[n].bundle[:] = bundle[n, : bundle_len[n]].tolist()
         agents[n].path[:] = path[n, : path_len[n]].tolist()
     return moved, touched
-
-
-@numba.njit(cache=True, nogil=True)
-def _would_change(receivers, senders, bids_a, winners_a, stamps_a, rows_a, bids_b, winners_b,
-                  stamps_b, rows_b, break_ties, table, no_winner, sender_cls, receiver_cls,
-                  nobody_cls, other_cls, update, reset):  # fmt: skip
-    out = np.zeros(receivers.shape[0], dtype=np.bool_)
-    for p in range(receivers.shape[0]):
-        i, k, a, b = receivers[p], senders[p], rows_a[p], rows_b[p]
-        for j in range(bids_a.shape[1]):
-            zi, zk = winners_a[a, j], winners_b[b, j]
-            yi, yk = bids_a[a, j], bids_b[b, j]
-            if zk == zi and yk == yi:
-                continue
-            action = _action(i, k, zk, zi, yk, yi, stamps_b, b, stamps_a, a, break_ties, table,
-                             no_winner, sender_cls, receiver_cls, nobody_cls, other_cls,
-                             update)  # fmt: skip
-            # A reset of an entry that is already empty changes nothing.
-            if action == update or (action == reset and (zi != no_winner or yi != 0.0)):
-                out[p] = True
-                break
-    return out
-
-
-def would_change_rows(receivers, senders, view, view_rows, message, message_rows, break_ties):
-    """`edcbba.core.consensus.would_change` on stacked rows, one compiled loop.
-
-    Pair b: would ``receivers[b]``, holding row ``view_rows[b]`` of ``view`` (y, z, s),
-    change its winners or bids on the message of ``senders[b]``, row
-    ``message_rows[b]`` of ``message``? It stops at the first entry that would. The
-    pairs are independent: at least `edcbba.core.threads.THREADED_CELLS` pair-task
-    cells are split into ranges over the cores.
-    """
-
-    def run(part):
-        """The loop on pairs ``part`` (a slice)."""
-        return _would_change(receivers[part], senders[part], *view, view_rows[part], *message,
-                             message_rows[part], break_ties, _TABLE, NO_WINNER, SENDER,
-                             RECEIVER, NOBODY, OTHER, UPDATE, RESET)  # fmt: skip
-
-    count = threads.threads_for(receivers.size * view[0].shape[1])
-    if count == 1:
-        return run(slice(None))
-    cuts = np.linspace(0, receivers.size, count + 1).astype(np.int64).tolist()
-    parts = [slice(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
-    return np.concatenate(threads.map_parts(run, parts, count))
-
-
-@numba.njit(cache=True, nogil=True)
-def equal_rows(bids_a, winners_a, rows_a, bids_b, winners_b, rows_b):
-    """Per pair b: is row ``rows_a[b]`` of (y, z) ``a`` equal to row ``rows_b[b]`` of ``b``?"""
-    out = np.ones(rows_a.shape[0], dtype=np.bool_)
-    for p in range(rows_a.shape[0]):
-        a, b = rows_a[p], rows_b[p]
-        for j in range(bids_a.shape[1]):
-            if winners_a[a, j] != winners_b[b, j] or bids_a[a, j] != bids_b[b, j]:
-                out[p] = False
-                break
-    return out
-
-
-def relayed_only(agents, bids, winners, last_bids, last_winners, causes):
-    """Per agent, did its (y, z) move only to entries its causing messages carried?
-
-    Agent ``agents[a]``'s row against its ``last`` row: each entry that moved must not
-    name the agent before or after (its own bids are news) and must equal that entry
-    of one of its messages; ``causes[a]``: the messages, each (y, z, s) snapshot and
-    sender. One compiled loop, each moved entry's messages looked at until one carries
-    it (`edcbba.protocols.features.covered_relays`' first two tests).
-    """
-    snapshots: dict[int, int] = {}
-    arrays: list[tuple[np.ndarray, np.ndarray]] = []
-    start = np.zeros(len(agents) + 1, dtype=np.int64)
-    which, rows = [], []
-    for a, messages in enumerate(causes):
-        for message in messages:
-            snapshot = message.payload.snapshot
-            key = snapshots.setdefault(id(snapshot[0]), len(arrays))
-            if key == len(arrays):  # one array type for the tuples the loop indexes
-                arrays.append(tuple(np.ascontiguousarray(x) for x in snapshot[:2]))
-            which.append(key)
-            rows.append(message.payload.sender)
-        start[a + 1] = len(rows)
-    return _relayed_only(np.asarray(agents, dtype=np.int64), bids, winners, last_bids,
-                         last_winners, start, np.array(which, dtype=np.int64),
-                         np.array(rows, dtype=np.int64), tuple(a[0] for a in arrays),
-                         tuple(a[1] for a in arrays))  # fmt: skip
-
-
-@numba.njit(cache=True, nogil=True)
-def _relayed_only(agents, bids, winners, last_bids, last_winners, start, which, rows,
-                  snapshot_bids, snapshot_winners):  # fmt: skip
-    out = np.zeros(agents.shape[0], dtype=np.bool_)
-    for a in range(agents.shape[0]):
-        i = agents[a]
-        carried = True
-        for j in range(bids.shape[1]):
-            z, y = winners[i, j], bids[i, j]
-            if z == last_winners[i, j] and y == last_bids[i, j]:
-                continue
-            if z == i or last_winners[i, j] == i:
-                carried = False
-                break
-            found = False
-            for c in range(start[a], start[a + 1]):
-                k, r = which[c], rows[c]
-                if snapshot_winners[k][r, j] == z and snapshot_bids[k][r, j] == y:
-                    found = True
-                    break
-            if not found:
-                carried = False
-                break
-        out[a] = carried
-    return out
 
 
 def _receiver_parts(receivers: np.ndarray, n_agents: int, parts: int) -> list[np.ndarray]:

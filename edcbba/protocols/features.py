@@ -94,7 +94,7 @@ class SentHistory(NoEvidence):
         loop (`edcbba.core.consensus_kernel.would_change_rows`).
         """
         # Imported here: numba's import is heavy, and a run that reads no evidence skips it.
-        from edcbba.core.consensus_kernel import would_change_rows  # noqa: PLC0415
+        from edcbba.core.evidence_kernel import would_change_rows  # noqa: PLC0415
 
         stale = np.zeros(n_agents, dtype=bool)
         if states is None or self.rows is None:
@@ -188,7 +188,7 @@ def covered_relays(
     knows of is a neighbour (by that sender's own report) of every one of those senders.
     """
     # Imported here: numba's import is heavy, and a run without pruning skips it.
-    from edcbba.core.consensus_kernel import relayed_only  # noqa: PLC0415
+    from edcbba.core.evidence_kernel import relayed_only  # noqa: PLC0415
 
     covered = np.zeros(len(team.agents), dtype=bool)
     agents = [i for i in np.flatnonzero(changed).tolist() if causes[i]]

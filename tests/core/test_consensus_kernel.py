@@ -231,7 +231,7 @@ def test_would_change_rows_is_would_change(seed, break_ties, threads, monkeypatc
     ``threads`` 3 the pairs are split into 3 ranges, one thread each."""
     from edcbba.core import threads as core_threads
     from edcbba.core.consensus import would_change
-    from edcbba.core.consensus_kernel import would_change_rows
+    from edcbba.core.evidence_kernel import would_change_rows
 
     monkeypatch.setattr(core_threads, "THREADED_CELLS", 1 if threads > 1 else 1 << 60)
     monkeypatch.setattr(core_threads, "usable_cores", lambda: threads)
