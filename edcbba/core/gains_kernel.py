@@ -217,38 +217,56 @@ def screen(agents, path_idx, lengths, times, speeds, available, durations, agent
                 sound &= bound == bound
                 best = max(best, bound)
             top[t] = best if sound else np.inf
-        # The kept candidates (bound at least the bid), the first among them.
-        leading = 0
-        for c in range(start, end):
-            t = columns[c]
-            if unbounded or not values[t] > 0.0 or top[t] != top[t]:
-                top[t] = np.inf
-            if top[t] < bids[agent, t]:
-                top[t] = np.nan  # dropped
-                continue
-            place = leading
-            while place > 0 and top[t] > top[leader[place - 1]]:
-                place -= 1
-            if place < first_count:
-                for k in range(min(leading, first_count - 1), place, -1):
-                    leader[k] = leader[k - 1]
-                leader[place] = t
-                leading = min(leading + 1, first_count)
-        leader[:leading].sort()
-        k = 0
-        for c in range(start, end):
-            t = columns[c]
-            if k < leading and leader[k] == t:
-                first[n_first] = t
-                n_first += 1
-                k += 1
-            elif top[t] == top[t]:
-                rest[n_rest] = t
-                rest_bound[n_rest] = top[t]
-                n_rest += 1
+        n_first, n_rest = _split(columns, start, end, top, bids[agent], values, unbounded,
+                                 leader, first, n_first, rest, rest_bound, n_rest)  # fmt: skip
         first_start[a + 1] = n_first
         rest_start[a + 1] = n_rest
     return first[:n_first], first_start, rest[:n_rest], rest_start, rest_bound[:n_rest]
+
+
+@numba.njit(cache=True, nogil=True)
+def _split(columns, start, end, top, bids, values, unbounded, leader, first, n_first, rest,
+           rest_bound, n_rest):  # fmt: skip
+    """`screen`'s split of one row's candidates ``columns[start:end]`` by their bounds.
+
+    ``top[t]``: task t's bound, infinite where ``unbounded``, its value is not positive
+    or it is NaN; a bound below the bid ``bids[t]`` drops the task. The ``len(leader)``
+    kept tasks of the largest bounds (the lowest on ties) are appended to ``first``,
+    the other kept ones to ``rest`` with their bounds, each in ascending task order.
+
+    Returns:
+        The new lengths of ``first`` and ``rest``.
+    """
+    first_count = leader.shape[0]
+    leading = 0  # leader[:leading]: the first so far, best bound first
+    for c in range(start, end):
+        t = columns[c]
+        if unbounded or not values[t] > 0.0 or top[t] != top[t]:
+            top[t] = np.inf
+        if top[t] < bids[t]:
+            top[t] = np.nan  # dropped
+            continue
+        place = leading
+        while place > 0 and top[t] > top[leader[place - 1]]:
+            place -= 1
+        if place < first_count:
+            for k in range(min(leading, first_count - 1), place, -1):
+                leader[k] = leader[k - 1]
+            leader[place] = t
+            leading = min(leading + 1, first_count)
+    leader[:leading].sort()
+    k = 0
+    for c in range(start, end):
+        t = columns[c]
+        if k < leading and leader[k] == t:
+            first[n_first] = t
+            n_first += 1
+            k += 1
+        elif top[t] == top[t]:
+            rest[n_rest] = t
+            rest_bound[n_rest] = top[t]
+            n_rest += 1
+    return n_first, n_rest
 
 
 @numba.njit(cache=True, nogil=True)
