@@ -246,17 +246,9 @@ class TimeDiscountedReward:
             after = np.ascontiguousarray(np.cumsum(rewards[:, ::-1], axis=1)[:, ::-1])
             grid = (who, path_idx, lengths, times, speeds, self._available_s, self._durations,
                     self._agent_task_m, self._task_task_m, lam)  # fmt: skip
-            # The likeliest tasks first; then only those whose bound reaches the best
-            # gain they gave (every other has a smaller gain, so cannot be chosen).
-            first, first_start, rest, rest_start, rest_bound = gains_kernel.screen(
-                *grid, columns, column_start, self._values, bids, after, bounds, FIRST_TASKS
+            task[part], gain[part], position[part] = self._screened_choice(
+                grid, after, columns, column_start, bids, winners, bounds
             )
-            chosen = self._choice(grid, after, first, first_start, bids, winners)
-            more, more_start = gains_kernel.reaching(rest, rest_start, rest_bound, *chosen[:2])
-            if more.size:
-                chosen = _better(chosen, self._choice(grid, after, more, more_start, bids,
-                                                      winners))  # fmt: skip
-            task[part], gain[part], position[part] = chosen
 
         # In chunks whose grids stay in cache, at least one a thread; each writes only
         # its own rows' slots.
@@ -264,6 +256,24 @@ class TimeDiscountedReward:
         chunk = max(1, min(GRID_CELLS // ((longest + 1) * n_tasks), -(-len(rows) // count)))
         threads.map_parts(choose, [rows[s : s + chunk] for s in range(0, len(rows), chunk)], count)
         return task, gain, position
+
+    def _screened_choice(self, grid, after, columns, column_start, bids, winners, bounds):
+        """`_choice` over every candidate, computing the gains of few.
+
+        The `FIRST_TASKS` of the largest bounds first (`gains_kernel.screen`); then only
+        the tasks whose bound reaches the best gain they gave: every other has a
+        smaller gain, so cannot be chosen.
+        """
+        from edcbba.core import gains_kernel  # noqa: PLC0415
+
+        first, first_start, rest, rest_start, rest_bound = gains_kernel.screen(
+            *grid, columns, column_start, self._values, bids, after, bounds, FIRST_TASKS
+        )
+        chosen = self._choice(grid, after, first, first_start, bids, winners)
+        more, more_start = gains_kernel.reaching(rest, rest_start, rest_bound, *chosen[:2])
+        if more.size:
+            chosen = _better(chosen, self._choice(grid, after, more, more_start, bids, winners))
+        return chosen
 
     def _choice(self, grid, after, columns, column_start, bids, winners):
         """`gains_kernel.best_additions` over these tasks of each row: (task, gain, stop)."""
