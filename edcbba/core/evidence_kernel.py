@@ -15,21 +15,39 @@ import numpy as np
 from edcbba.core import threads
 from edcbba.core.consensus import _TABLE, NOBODY, OTHER, RECEIVER, RESET, SENDER, UPDATE
 from edcbba.core.consensus_kernel import _action
+from edcbba.core.row_lists import lists_of, reference
 from edcbba.core.state import NO_WINNER
 
 __all__ = ["equal_rows", "relayed_only", "would_change_rows"]
 
 
 @numba.njit(cache=True, nogil=True)
-def _would_change(receivers, senders, bids_a, winners_a, stamps_a, rows_a, bids_b, winners_b,
-                  stamps_b, rows_b, break_ties, table, no_winner, sender_cls, receiver_cls,
-                  nobody_cls, other_cls, update, reset):  # fmt: skip
-    out = np.zeros(receivers.shape[0], dtype=np.bool_)
-    for p in range(receivers.shape[0]):
+def _would_change(first, end, receivers, senders, stamps_a, rows_a, stamps_b, rows_b, start_a,
+                  tasks_a, z_a, y_a, start_b, tasks_b, z_b, y_b, ref_z, ref_y, n_tasks,
+                  break_ties, table, no_winner, sender_cls, receiver_cls, nobody_cls,
+                  other_cls, update, reset, out):  # fmt: skip
+    """Pairs ``first`` to ``end``: each pair's two lists, walked together by task.
+
+    A task in neither list holds the reference in both rows: the rows agree there, as
+    the whole rows' loop would skip it. A task in one list holds the reference in the
+    other row. The entries that differ are decided in task order, as in the rows.
+    """
+    for p in range(first, end):
         i, k, a, b = receivers[p], senders[p], rows_a[p], rows_b[p]
-        for j in range(bids_a.shape[1]):
-            zi, zk = winners_a[a, j], winners_b[b, j]
-            yi, yk = bids_a[a, j], bids_b[b, j]
+        na, end_a, nb, end_b = start_a[a], start_a[a + 1], start_b[b], start_b[b + 1]
+        while na < end_a or nb < end_b:
+            ja = tasks_a[na] if na < end_a else n_tasks
+            jb = tasks_b[nb] if nb < end_b else n_tasks
+            if ja <= jb:
+                zi, yi = z_a[na], y_a[na]
+                na += 1
+            else:
+                zi, yi = ref_z[jb], ref_y[jb]
+            if jb <= ja:
+                zk, yk = z_b[nb], y_b[nb]
+                nb += 1
+            else:
+                zk, yk = ref_z[ja], ref_y[ja]
             if zk == zi and yk == yi:
                 continue
             action = _action(i, k, zk, zi, yk, yi, stamps_b, b, stamps_a, a, break_ties, table,
@@ -39,7 +57,6 @@ def _would_change(receivers, senders, bids_a, winners_a, stamps_a, rows_a, bids_
             if action == update or (action == reset and (zi != no_winner or yi != 0.0)):
                 out[p] = True
                 break
-    return out
 
 
 def would_change_rows(receivers, senders, view, view_rows, message, message_rows, break_ties):
@@ -47,23 +64,33 @@ def would_change_rows(receivers, senders, view, view_rows, message, message_rows
 
     Pair b: would ``receivers[b]``, holding row ``view_rows[b]`` of ``view`` (y, z, s),
     change its winners or bids on the message of ``senders[b]``, row
-    ``message_rows[b]`` of ``message``? It stops at the first entry that would. The
-    pairs are independent: at least `edcbba.core.threads.THREADED_CELLS` pair-task
-    cells are split into ranges over the cores.
+    ``message_rows[b]`` of ``message``? It stops at the first entry that would.
+
+    Every row used is written as its entries that differ from one reference row
+    (`edcbba.core.row_lists`), and a pair walks its two lists: at N_a = 1000 about 20
+    times fewer entries than the rows, read in order. The pairs are independent: at least
+    `edcbba.core.threads.THREADED_CELLS` pair-task cells are split into ranges over the
+    cores.
     """
+    bids_a, winners_a, stamps_a = view
+    bids_b, winners_b, stamps_b = message
+    used_a, used_b = np.unique(view_rows), np.unique(message_rows)
+    ref_z, ref_y = reference((bids_a, winners_a, used_a), (bids_b, winners_b, used_b))
+    lists_a = lists_of(bids_a, winners_a, used_a, ref_z, ref_y)
+    lists_b = lists_of(bids_b, winners_b, used_b, ref_z, ref_y)
+    out = np.zeros(receivers.shape[0], dtype=np.bool_)
 
     def run(part):
-        """The loop on pairs ``part`` (a slice)."""
-        return _would_change(receivers[part], senders[part], *view, view_rows[part], *message,
-                             message_rows[part], break_ties, _TABLE, NO_WINNER, SENDER,
-                             RECEIVER, NOBODY, OTHER, UPDATE, RESET)  # fmt: skip
+        """The loop on pairs ``part`` (first, end)."""
+        _would_change(*part, receivers, senders, stamps_a, view_rows, stamps_b,
+                      message_rows, *lists_a, *lists_b, ref_z, ref_y, bids_a.shape[1],
+                      break_ties, _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER, UPDATE,
+                      RESET, out)  # fmt: skip
 
-    count = threads.threads_for(receivers.size * view[0].shape[1])
-    if count == 1:
-        return run(slice(None))
+    count = threads.threads_for(receivers.size * bids_a.shape[1])
     cuts = np.linspace(0, receivers.size, count + 1).astype(np.int64).tolist()
-    parts = [slice(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
-    return np.concatenate(threads.map_parts(run, parts, count))
+    threads.map_parts(run, list(zip(cuts[:-1], cuts[1:], strict=True)), count)
+    return out
 
 
 @numba.njit(cache=True, nogil=True)

@@ -222,13 +222,30 @@ def test_deliveries_in_one_loop_equal_the_numpy_steps(
     assert moved.any() and any(causes_plain)
 
 
+def _alike(rng, view, message, n_agents, n_tasks):
+    """Every row made one base row but in a few entries, some of them -0.0 or NaN bids.
+
+    The rows of a round as the stale-evidence loop meets them: most entries are the
+    reference it writes the rows against.
+    """
+    base = _views(rng, 1, n_tasks)
+    for bids, winners, _ in (view, message):
+        bids[:], winners[:] = base[0][0], base[1][0]
+        for row in range(n_agents):
+            tasks = rng.integers(n_tasks, size=3)
+            winners[row, tasks] = rng.integers(-1, n_agents, 3)
+            bids[row, tasks] = rng.choice([0.0, -0.0, 10.0, 20.0, np.nan], 3)
+
+
+@pytest.mark.parametrize("alike", [False, True])
 @pytest.mark.parametrize("threads", [1, 3])
 @pytest.mark.parametrize("break_ties", [False, True])
 @pytest.mark.parametrize("seed", range(10))
-def test_would_change_rows_is_would_change(seed, break_ties, threads, monkeypatch):
+def test_would_change_rows_is_would_change(seed, break_ties, threads, alike, monkeypatch):
     """The compiled test on stacked rows against `consensus.would_change` on gathered
     ones; few values, so that equal stamps (the tie-break's cases) are common. With
-    ``threads`` 3 the pairs are split into 3 ranges, one thread each."""
+    ``threads`` 3 the pairs are split into 3 ranges, one thread each. ``alike``: the
+    rows share most entries (`_alike`)."""
     from edcbba.core import threads as core_threads
     from edcbba.core.consensus import would_change
     from edcbba.core.evidence_kernel import would_change_rows
@@ -244,6 +261,8 @@ def test_would_change_rows_is_would_change(seed, break_ties, threads, monkeypatc
     for row in range(0, n_agents, 2):
         message[0][row], message[1][row] = view[0][row].copy(), view[1][row].copy()
         message[1][row, rng.integers(n_tasks, size=2)] = rng.integers(-1, n_agents, 2)
+    if alike:
+        _alike(rng, view, message, n_agents, n_tasks)
     receivers = rng.integers(n_agents, size=n_pairs)
     senders = rng.integers(n_agents, size=n_pairs)
     view_rows = rng.integers(n_agents, size=n_pairs)
