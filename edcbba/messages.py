@@ -151,6 +151,51 @@ class DigestMessage:
     round_index: int
 
 
+@dataclass(frozen=True)
+class HeardDigests:
+    """A round's digest beacons as arrays, one entry per receiver that heard one.
+
+    Attributes:
+        receivers, senders: (B,) who heard whose beacon.
+        digests: (B,) uint64, the beacon's `DigestMessage.digest`.
+    """
+
+    receivers: np.ndarray
+    senders: np.ndarray
+    digests: np.ndarray
+
+    def __bool__(self) -> bool:
+        """Was any beacon heard?"""
+        return bool(self.receivers.size)
+
+    @classmethod
+    def of(cls, heard: Sequence[Sequence[DigestMessage]]) -> HeardDigests:
+        """From each agent's beacons heard (agent i's at ``heard[i]``)."""
+        beacons = [(i, m.sender, m.digest) for i, got in enumerate(heard) for m in got]
+        if not beacons:
+            return cls.none()
+        receivers, senders, digests = zip(*beacons, strict=True)
+        return cls(np.array(receivers, dtype=np.int64), np.array(senders, dtype=np.int64),
+                   np.array(digests, dtype=np.uint64))  # fmt: skip
+
+    @classmethod
+    def of_broadcasts(cls, broadcasts: Sequence) -> HeardDigests:
+        """From whole digest broadcasts (`netsim.Broadcast`, each with its receivers)."""
+        if not broadcasts:
+            return cls.none()
+        sizes = np.fromiter((b.receivers.size for b in broadcasts), np.int64, len(broadcasts))
+        senders = np.fromiter((b.sender for b in broadcasts), np.int64, len(broadcasts))
+        digests = np.fromiter((b.payload.digest for b in broadcasts), np.uint64, len(broadcasts))
+        receivers = np.concatenate([b.receivers for b in broadcasts]).astype(np.int64, copy=False)
+        return cls(receivers, np.repeat(senders, sizes), np.repeat(digests, sizes))
+
+    @classmethod
+    def none(cls) -> HeardDigests:
+        """No beacon heard."""
+        empty = np.zeros(0, dtype=np.int64)
+        return cls(empty, empty, np.zeros(0, dtype=np.uint64))
+
+
 def stack_states(
     messages: Sequence[StateMessage],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

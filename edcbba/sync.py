@@ -31,6 +31,7 @@ from edcbba.core.state import TeamState
 from edcbba.messages import (
     DeliveredStates,
     DigestMessage,
+    HeardDigests,
     StateMessage,
     stack_states,
     state_digest,
@@ -157,7 +158,7 @@ class _Heard:
     """What one round's consensus phase saw: per agent, stale evidence and digests."""
 
     stale: np.ndarray
-    digests: Sequence[Sequence[DigestMessage]]
+    digests: HeardDigests
     #: Per agent, the messages that changed it (deliveries, or the broadcasts of a round
     #: read whole: each has its ``sender`` and ``payload``), where the pruning asks.
     causes: list[list] | None
@@ -187,11 +188,10 @@ def _consensus_phase(
     n_agents = len(team.agents)
     causes = features.pruning.causes(n_agents)
     if round_index == 0:
-        empty = [[] for _ in range(n_agents)]
         no_full = [[] for _ in range(n_agents)]
         return _Heard(
-            np.zeros(n_agents, dtype=bool), empty, causes, np.ones(n_agents, bool), no_full,
-            [[] for _ in range(n_agents)],
+            np.zeros(n_agents, dtype=bool), HeardDigests.none(), causes, np.ones(n_agents, bool),
+            no_full, [[] for _ in range(n_agents)],
         )  # fmt: skip
     nothing: list[Sequence[Delivery]] = [()] * n_agents
     if bulk is not None and bulk.plain:
@@ -202,7 +202,7 @@ def _consensus_phase(
         # The deliveries' arrays made of whole broadcasts: the same deliveries, each
         # receiver's in the same order, with no `Delivery` made.
         broadcasts = bulk.take()
-        digests, full_broadcasts = split_broadcasts(broadcasts, n_agents)
+        digests, full_broadcasts = split_broadcasts(broadcasts)
         features.pruning.heard_broadcasts(broadcasts)
         states = DeliveredStates.of_broadcasts(full_broadcasts)
         stale = features.evidence.stale(states, n_agents, features.break_ties)
@@ -212,7 +212,9 @@ def _consensus_phase(
     if absent is not None:
         arrived = [[] if absent[i] else a for i, a in enumerate(arrived)]
     full = [[d for d in a if isinstance(d.payload, StateMessage)] for a in arrived]
-    digests = [[d.payload for d in a if isinstance(d.payload, DigestMessage)] for a in arrived]
+    digests = HeardDigests.of(
+        [[d.payload for d in a if isinstance(d.payload, DigestMessage)] for a in arrived]
+    )
     features.pruning.heard(arrived)
     states = DeliveredStates.of(full)
     stale = features.evidence.stale(states, n_agents, features.break_ties)
@@ -321,15 +323,29 @@ def _digest_checks(
     matched = np.zeros(n_agents, dtype=bool)
     consistent: list[frozenset[int]] = [frozenset()] * n_agents
     own_digests = OwnDigests(team) if own_digests is None else own_digests
-    for i, beacons in enumerate(heard.digests):
-        if beacons:
-            own = own_digests.of(i)
-            mismatch[i] = any(m.digest != own for m in beacons)
-            matched[i] = not mismatch[i]
-            if overhears:
-                consistent[i] = frozenset(m.sender for m in beacons if m.digest == own)
+    beacons = heard.digests
+    equal = np.zeros(0, dtype=bool)
+    if beacons:
+        receivers = beacons.receivers
+        heard_by = np.unique(receivers)
+        own = np.zeros(n_agents, dtype=np.uint64)
+        own[heard_by] = np.fromiter((own_digests.of(i) for i in heard_by.tolist()), np.uint64,
+                                    heard_by.size)  # fmt: skip
+        equal = beacons.digests == own[receivers]
+        mismatch[receivers[~equal]] = True
+        matched[heard_by] = ~mismatch[heard_by]
     if overhears:
-        for i, senders in _carrying_own_state(team, heard.states).items():
+        carrying = _carrying_own_state(team, heard.states)
+        if equal.any():
+            # The senders whose beacons equal their receiver's state, receiver by receiver.
+            order = np.argsort(beacons.receivers[equal], kind="stable")
+            receivers = beacons.receivers[equal][order]
+            senders = beacons.senders[equal][order].tolist()
+            firsts, starts = np.unique(receivers, return_index=True)
+            ends = np.append(starts[1:], receivers.size).tolist()
+            for i, start, end in zip(firsts.tolist(), starts.tolist(), ends, strict=True):
+                consistent[i] = frozenset(senders[start:end])
+        for i, senders in carrying.items():
             consistent[i] = consistent[i] | senders
     return mismatch, matched, consistent
 

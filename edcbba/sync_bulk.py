@@ -22,7 +22,7 @@ import numpy as np
 
 from edcbba.core.consensus_kernel import apply_round, longest_hops
 from edcbba.core.state import TeamState
-from edcbba.messages import DigestMessage, StateMessage, row_digests
+from edcbba.messages import DigestMessage, HeardDigests, StateMessage, row_digests
 from netsim import Broadcast
 
 __all__ = ["BulkArrivals", "RowHashes", "apply_broadcasts", "split_broadcasts"]
@@ -125,11 +125,11 @@ def apply_broadcasts(
     bundles are built (`BulkArrivals.refresh`). Table 1 as written: no tie-break.
 
     Returns:
-        Per agent, the digest beacons it heard (in the same order); and per agent,
-        whether its winning bids or winners differ from before the round.
+        The digest beacons heard (`HeardDigests`); and per agent, whether its winning
+        bids or winners differ from before the round.
     """
     n_agents = len(team.agents)
-    digests, full = split_broadcasts(broadcasts, n_agents)
+    digests, full = split_broadcasts(broadcasts)
     if not full:
         return digests, np.zeros(n_agents, dtype=bool)
     if bulk.quiet is not None and bulk.quiet.repeats(full, bulk, heard_digests=digests):
@@ -170,21 +170,15 @@ def apply_broadcasts(
     return digests, moved
 
 
-def split_broadcasts(
-    broadcasts: Sequence[Broadcast], n_agents: int
-) -> tuple[list[Sequence[DigestMessage]], list[Broadcast]]:
-    """Per agent, the digest beacons it heard (in the order delivered); the full messages."""
-    digests: list[Sequence[DigestMessage]] = [()] * n_agents
-    full = []
+def split_broadcasts(broadcasts: Sequence[Broadcast]) -> tuple[HeardDigests, list[Broadcast]]:
+    """The digest beacons heard (`HeardDigests`); the full messages, in their order."""
+    beacons, full = [], []
     for b in broadcasts:
         if isinstance(b.payload, StateMessage):
             full.append(b)
         elif isinstance(b.payload, DigestMessage):
-            for receiver in b.receivers.tolist():
-                if not digests[receiver]:
-                    digests[receiver] = []
-                digests[receiver].append(b.payload)
-    return digests, full
+            beacons.append(b)
+    return HeardDigests.of_broadcasts(beacons), full
 
 
 def _quiet_round(
@@ -266,7 +260,7 @@ class QuietRounds:
             self.hashes = (bulk.digests.copy(), bulk.of_snapshot(snapshot).copy())
 
     def repeats(
-        self, full: Sequence[Broadcast], bulk: BulkArrivals, heard_digests: Sequence
+        self, full: Sequence[Broadcast], bulk: BulkArrivals, heard_digests: HeardDigests
     ) -> bool:
         """Is this round the first quiet round again, in O(N_a)? If so it is logged.
 
@@ -281,7 +275,7 @@ class QuietRounds:
         pattern = self.pattern
         if pattern is None or len(full) != len(pattern) or bulk.in_flight():
             return False
-        if any(heard_digests):
+        if heard_digests:
             return False
         snapshot = full[0].payload.snapshot
         arrivals: list[np.ndarray | None] = [None] * len(full)

@@ -185,3 +185,49 @@ def test_the_senders_carrying_a_receivers_state_are_those_array_equal_finds(n_sn
             want[i] = same
     assert _carrying_own_state(team, DeliveredStates.of(full)) == want
     assert want  # some receivers hear their own state
+
+
+@pytest.mark.parametrize("overhears", [False, True])
+@pytest.mark.parametrize("seed", range(4))
+def test_the_digest_checks_are_the_per_beacon_rule(seed, overhears):
+    """`_digest_checks` on a round's beacons as arrays against the rule beacon by beacon:
+    a digest other than the receiver's own is a mismatch, all equal a match, and (with
+    ``overhears``) the senders of equal digests or of full messages equal to the
+    receiver's row are consistent. The beacons read from per-agent lists and from whole
+    broadcasts are the same."""
+    from edcbba.core.state import TeamState
+    from edcbba.messages import DeliveredStates, DigestMessage, HeardDigests, state_digest
+    from edcbba.sync import _carrying_own_state, _digest_checks, _Heard
+    from netsim import Broadcast
+
+    rng = np.random.default_rng(50 + seed)
+    n_agents, n_tasks = 12, 20
+    team = TeamState.initial(n_agents, n_tasks)
+    team.winners[:] = 0  # most rows equal: equal digests
+    team.winners[rng.choice(n_agents, 2, replace=False)] = rng.integers(-1, 2, size=n_tasks)
+    own = [state_digest(team.winning_bids[i], team.winners[i]) for i in range(n_agents)]
+    broadcasts, lists = [], [[] for _ in range(n_agents)]
+    for sender in range(n_agents):
+        heard = np.flatnonzero(rng.uniform(size=n_agents) < 0.3)
+        heard = heard[heard != sender]
+        # Some beacons from an earlier round: a digest that matches nobody's.
+        digest = own[sender] if rng.uniform() < 0.9 else int(rng.integers(1 << 62))
+        message = DigestMessage(sender, digest, 0)
+        broadcasts.append(Broadcast(sender, message, 11, 0.0, heard, np.zeros(heard.size)))
+        for i in heard.tolist():
+            lists[i].append(message)
+    from_lists, from_broadcasts = HeardDigests.of(lists), HeardDigests.of_broadcasts(broadcasts)
+    heard = _Heard(np.zeros(n_agents, bool), from_lists, None, np.zeros(n_agents, bool), [], [],
+                   DeliveredStates.of([[] for _ in range(n_agents)]))  # fmt: skip
+    mismatch, matched, consistent = _digest_checks(team, heard, overhears)
+    carrying = _carrying_own_state(team, heard.states)
+    for i, beacons in enumerate(lists):
+        assert mismatch[i] == any(m.digest != own[i] for m in beacons)
+        assert matched[i] == (bool(beacons) and all(m.digest == own[i] for m in beacons))
+        want = {m.sender for m in beacons if m.digest == own[i]} | carrying.get(i, set())
+        assert consistent[i] == (frozenset(want) if overhears else frozenset())
+    assert mismatch.any() and matched.any() and (not overhears or any(consistent))
+    again = _Heard(heard.stale, from_broadcasts, None, heard.dirty, [], [], heard.states)
+    for a, b in zip(_digest_checks(team, again, overhears), (mismatch, matched, consistent),
+                    strict=True):  # fmt: skip
+        assert list(a) == list(b)
