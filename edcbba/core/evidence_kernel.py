@@ -18,22 +18,26 @@ from edcbba.core.consensus_kernel import _action
 from edcbba.core.row_lists import lists_of, reference
 from edcbba.core.state import NO_WINNER
 
-__all__ = ["equal_rows", "relayed_only", "would_change_rows"]
+__all__ = ["equal_rows", "relayed_only", "senders_that_would_change", "would_change_rows"]
 
 
 @numba.njit(cache=True, nogil=True)
 def _would_change(first, end, receivers, senders, stamps_a, rows_a, stamps_b, rows_b, start_a,
                   tasks_a, z_a, y_a, start_b, tasks_b, z_b, y_b, ref_z, ref_y, n_tasks,
                   break_ties, table, no_winner, sender_cls, receiver_cls, nobody_cls,
-                  other_cls, update, reset, out):  # fmt: skip
+                  other_cls, update, reset, out, found, skip):  # fmt: skip
     """Pairs ``first`` to ``end``: each pair's two lists, walked together by task.
 
     A task in neither list holds the reference in both rows: the rows agree there, as
     the whole rows' loop would skip it. A task in one list holds the reference in the
-    other row. The entries that differ are decided in task order, as in the rows.
+    other row. The entries that differ are decided in task order, as in the rows. A
+    pair that would change marks ``out`` and its sender in ``found``; with ``skip``, a
+    pair whose sender is found already is not looked at.
     """
     for p in range(first, end):
         i, k, a, b = receivers[p], senders[p], rows_a[p], rows_b[p]
+        if skip and found[k]:
+            continue
         na, end_a, nb, end_b = start_a[a], start_a[a + 1], start_b[b], start_b[b + 1]
         while na < end_a or nb < end_b:
             ja = tasks_a[na] if na < end_a else n_tasks
@@ -56,6 +60,7 @@ def _would_change(first, end, receivers, senders, stamps_a, rows_a, stamps_b, ro
             # A reset of an entry that is already empty changes nothing.
             if action == update or (action == reset and (zi != no_winner or yi != 0.0)):
                 out[p] = True
+                found[k] = True
                 break
 
 
@@ -72,25 +77,52 @@ def would_change_rows(receivers, senders, view, view_rows, message, message_rows
     `edcbba.core.threads.THREADED_CELLS` pair-task cells are split into ranges over the
     cores.
     """
+    return _would_change_pairs(receivers, senders, view, view_rows, message, message_rows,
+                               break_ties, skip=False)[0]  # fmt: skip
+
+
+def senders_that_would_change(receivers, senders, view, view_rows, message, message_rows,
+                              break_ties, n_agents):  # fmt: skip
+    """Per agent: would some pair of its messages change its receiver (`would_change_rows`)?
+
+    Once a sender is found, its other pairs are not looked at. (N_a,) bool.
+    """
+    return _would_change_pairs(receivers, senders, view, view_rows, message, message_rows,
+                               break_ties, skip=True, n_agents=n_agents)[1]  # fmt: skip
+
+
+def _would_change_pairs(receivers, senders, view, view_rows, message, message_rows, break_ties,
+                        skip, n_agents=None):  # fmt: skip
+    """Per pair and per sender, would the receiver change: `_would_change` over the cores.
+
+    With ``skip``, a sender's pairs after one that would are not looked at (False).
+    """
     bids_a, winners_a, stamps_a = view
     bids_b, winners_b, stamps_b = message
-    used_a, used_b = np.unique(view_rows), np.unique(message_rows)
+    used_a = np.flatnonzero(np.bincount(view_rows, minlength=bids_a.shape[0]))
+    used_b = np.flatnonzero(np.bincount(message_rows, minlength=bids_b.shape[0]))
     ref_z, ref_y = reference((bids_a, winners_a, used_a), (bids_b, winners_b, used_b))
-    lists_a = lists_of(bids_a, winners_a, used_a, ref_z, ref_y)
-    lists_b = lists_of(bids_b, winners_b, used_b, ref_z, ref_y)
+    lists_a, lists_b = threads.map_parts(
+        lambda rows: lists_of(*rows, ref_z, ref_y),
+        [(bids_a, winners_a, used_a), (bids_b, winners_b, used_b)],
+        threads.threads_for(receivers.size * bids_a.shape[1]),
+    )
     out = np.zeros(receivers.shape[0], dtype=np.bool_)
+    if n_agents is None:
+        n_agents = int(senders.max(initial=-1)) + 1
+    found = np.zeros(n_agents, dtype=np.bool_)
 
     def run(part):
         """The loop on pairs ``part`` (first, end)."""
         _would_change(*part, receivers, senders, stamps_a, view_rows, stamps_b,
                       message_rows, *lists_a, *lists_b, ref_z, ref_y, bids_a.shape[1],
                       break_ties, _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER, UPDATE,
-                      RESET, out)  # fmt: skip
+                      RESET, out, found, skip)  # fmt: skip
 
     count = threads.threads_for(receivers.size * bids_a.shape[1])
     cuts = np.linspace(0, receivers.size, count + 1).astype(np.int64).tolist()
     threads.map_parts(run, list(zip(cuts[:-1], cuts[1:], strict=True)), count)
-    return out
+    return out, found
 
 
 @numba.njit(cache=True, nogil=True)
@@ -115,22 +147,18 @@ def relayed_only(agents, bids, winners, last_bids, last_winners, causes):
     sender. One compiled loop, each moved entry's messages looked at until one carries
     it (`edcbba.protocols.features.covered_relays`' first two tests).
     """
-    snapshots: dict[int, int] = {}
-    arrays: list[tuple[np.ndarray, np.ndarray]] = []
     start = np.zeros(len(agents) + 1, dtype=np.int64)
-    which, rows = [], []
-    for a, messages in enumerate(causes):
-        for message in messages:
-            snapshot = message.payload.snapshot
-            key = snapshots.setdefault(id(snapshot[0]), len(arrays))
-            if key == len(arrays):  # one array type for the tuples the loop indexes
-                arrays.append(tuple(np.ascontiguousarray(x) for x in snapshot[:2]))
-            which.append(key)
-            rows.append(message.payload.sender)
-        start[a + 1] = len(rows)
+    np.cumsum([len(messages) for messages in causes], out=start[1:])
+    payloads = [message.payload for messages in causes for message in messages]
+    # The distinct snapshots (a round's messages share one or two), numbered in order.
+    snapshots = {id(p.snapshot[0]): p.snapshot for p in payloads}
+    number = {key: n for n, key in enumerate(snapshots)}
+    which = np.fromiter((number[id(p.snapshot[0])] for p in payloads), np.int64, len(payloads))
+    rows = np.fromiter((p.sender for p in payloads), np.int64, len(payloads))
+    # One array type for the tuples the loop indexes.
+    arrays = [tuple(np.ascontiguousarray(x) for x in s[:2]) for s in snapshots.values()]
     return _relayed_only(np.asarray(agents, dtype=np.int64), bids, winners, last_bids,
-                         last_winners, start, np.array(which, dtype=np.int64),
-                         np.array(rows, dtype=np.int64), tuple(a[0] for a in arrays),
+                         last_winners, start, which, rows, tuple(a[0] for a in arrays),
                          tuple(a[1] for a in arrays))  # fmt: skip
 
 

@@ -91,10 +91,11 @@ class SentHistory(NoEvidence):
         The sender built its message after applying what reached it in earlier rounds;
         if the receiver's last broadcast from before then would still change the
         sender's view, that broadcast did not reach it. Every delivery in one compiled
-        loop (`edcbba.core.consensus_kernel.would_change_rows`).
+        loop, each receiver's deliveries up to the first that shows it
+        (`edcbba.core.evidence_kernel.senders_that_would_change`).
         """
         # Imported here: numba's import is heavy, and a run that reads no evidence skips it.
-        from edcbba.core.evidence_kernel import would_change_rows  # noqa: PLC0415
+        from edcbba.core.evidence_kernel import senders_that_would_change  # noqa: PLC0415
 
         stale = np.zeros(n_agents, dtype=bool)
         if states is None or self.rows is None:
@@ -106,9 +107,9 @@ class SentHistory(NoEvidence):
         has = np.flatnonzero(self.sent_in[slot, receivers] < made)
         if has.size:
             mine = slot[has] * self.n_agents + receivers[has]
-            moved = would_change_rows(states.senders[has], receivers[has], states.arrays,
-                                      states.rows[has], self.rows, mine, break_ties)  # fmt: skip
-            stale[receivers[has[moved]]] = True
+            stale = senders_that_would_change(states.senders[has], receivers[has], states.arrays,
+                                              states.rows[has], self.rows, mine, break_ties,
+                                              n_agents)  # fmt: skip
         return stale
 
 

@@ -248,7 +248,7 @@ def test_would_change_rows_is_would_change(seed, break_ties, threads, alike, mon
     rows share most entries (`_alike`)."""
     from edcbba.core import threads as core_threads
     from edcbba.core.consensus import would_change
-    from edcbba.core.evidence_kernel import would_change_rows
+    from edcbba.core.evidence_kernel import senders_that_would_change, would_change_rows
 
     monkeypatch.setattr(core_threads, "THREADED_CELLS", 1 if threads > 1 else 1 << 60)
     monkeypatch.setattr(core_threads, "usable_cores", lambda: threads)
@@ -276,3 +276,14 @@ def test_would_change_rows_is_would_change(seed, break_ties, threads, alike, mon
                         *(a[message_rows] for a in message), break_ties)  # fmt: skip
     np.testing.assert_array_equal(got, want)
     assert got.any() and not got.all()
+    # Per sender, as the stale evidence reads it: some pair of its would change. Half
+    # of the senders keep only their pairs that would not, the others also their last
+    # pair that would (a loop that skips a pair it should not misses it).
+    keep = ~want
+    for k in range(n_agents // 2, n_agents):
+        keep[np.flatnonzero(want & (senders == k))[-1:]] = True
+    found = senders_that_would_change(receivers[keep], senders[keep], view, view_rows[keep],
+                                      message, message_rows[keep], break_ties,
+                                      n_agents)  # fmt: skip
+    np.testing.assert_array_equal(found, np.bincount(senders[want & keep], minlength=n_agents) > 0)
+    assert found.any() and not found.all()
