@@ -10,7 +10,7 @@ and varies N_t (CBBA): memory against the tasks. Usage:
 python benchmarks/bench_growth.py [--agents 25 50 100 200 400 1000] [--protocols cbba ...]
     [--digest-up-to 1000] [--repeats 5] [--tasks-at 100 --tasks 100 200 400 800 1600]
 The default takes about 7 minutes on 2 cores (N_a = 1000: 1.3-1.6 min for CBBA, 1.2 min
-for ED-CBBA, 2.5 min for ed-cbba-digest).
+for ED-CBBA, 2-2.5 min for ed-cbba-digest).
 """
 
 from __future__ import annotations
