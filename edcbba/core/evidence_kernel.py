@@ -22,10 +22,42 @@ __all__ = ["equal_rows", "relayed_only", "senders_that_would_change", "would_cha
 
 
 @numba.njit(cache=True, nogil=True)
-def _would_change(first, end, receivers, senders, stamps_a, rows_a, stamps_b, rows_b, start_a,
-                  tasks_a, z_a, y_a, start_b, tasks_b, z_b, y_b, ref_z, ref_y, n_tasks,
-                  break_ties, table, no_winner, sender_cls, receiver_cls, nobody_cls,
-                  other_cls, update, reset, out, found, skip):  # fmt: skip
+def _no_newer(stamps_k, row_k, stamps_i, row_i, i, k, n_agents):
+    """Is no stamp of the message (``row_k``) later than the view's (``row_i``)?
+
+    The columns of the receiver ``i`` and the sender ``k`` are not compared: Table 1
+    reads a stamp only for a winner that is neither.
+    """
+    later = 0
+    for m in range(n_agents):  # no branch: the compiler vectorises it
+        later += stamps_k[row_k, m] > stamps_i[row_i, m]
+    later -= stamps_k[row_k, i] > stamps_i[row_i, i]
+    if k != i:
+        later -= stamps_k[row_k, k] > stamps_i[row_i, k]
+    return later == 0
+
+
+@numba.njit(cache=True, nogil=True)
+def _changes(i, k, a, b, j, bids_a, winners_a, stamps_a, bids_b, winners_b, stamps_b,
+             break_ties, table, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls,
+             update, reset):  # fmt: skip
+    """Would task j of view row ``a`` change on message row ``b`` (Table 1, as the rows)?"""
+    zi, yi, zk, yk = winners_a[a, j], bids_a[a, j], winners_b[b, j], bids_b[b, j]
+    if zk == zi and yk == yi:
+        return False
+    action = _action(i, k, zk, zi, yk, yi, stamps_b, b, stamps_a, a, break_ties, table,
+                     no_winner, sender_cls, receiver_cls, nobody_cls, other_cls,
+                     update)  # fmt: skip
+    # A reset of an entry that is already empty changes nothing.
+    return action == update or (action == reset and (zi != no_winner or yi != 0.0))
+
+
+@numba.njit(cache=True, nogil=True)
+def _would_change(first, end, receivers, senders, bids_a, winners_a, stamps_a, rows_a, bids_b,
+                  winners_b, stamps_b, rows_b, start_a, tasks_a, z_a, y_a, start_b, tasks_b,
+                  z_b, y_b, ref_z, ref_y, ref_start, ref_tasks, n_tasks, break_ties, table,
+                  no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update, reset,
+                  out, found, skip):  # fmt: skip
     """Pairs ``first`` to ``end``: each pair's two lists, walked together by task.
 
     A task in neither list holds the reference in both rows: the rows agree there, as
@@ -33,10 +65,41 @@ def _would_change(first, end, receivers, senders, stamps_a, rows_a, stamps_b, ro
     other row. The entries that differ are decided in task order, as in the rows. A
     pair that would change marks ``out`` and its sender in ``found``; with ``skip``, a
     pair whose sender is found already is not looked at.
+
+    Where the message's timestamps are nowhere later than the view's (`_no_newer`),
+    Table 1 can change only an entry that names the sender, in the message or in the
+    view (`edcbba.core.consensus.table_action`: every other update or reset, and the
+    tie-break, needs a newer stamp). Only those tasks are decided: the reference's of
+    the sender (``ref_tasks[ref_start[k]:ref_start[k + 1]]``) and the listed entries
+    that name it, each read from the rows.
     """
+    n_agents = stamps_a.shape[1]
     for p in range(first, end):
         i, k, a, b = receivers[p], senders[p], rows_a[p], rows_b[p]
         if skip and found[k]:
+            continue
+        if _no_newer(stamps_b, b, stamps_a, a, i, k, n_agents):
+            hit = False
+            for n in range(ref_start[k], ref_start[k + 1]):
+                hit = hit or _changes(i, k, a, b, ref_tasks[n], bids_a, winners_a, stamps_a,
+                                      bids_b, winners_b, stamps_b, break_ties, table,
+                                      no_winner, sender_cls, receiver_cls, nobody_cls,
+                                      other_cls, update, reset)  # fmt: skip
+            for n in range(start_a[a], start_a[a + 1]):
+                if not hit and z_a[n] == k:
+                    hit = _changes(i, k, a, b, tasks_a[n], bids_a, winners_a, stamps_a, bids_b,
+                                   winners_b, stamps_b, break_ties, table, no_winner,
+                                   sender_cls, receiver_cls, nobody_cls, other_cls, update,
+                                   reset)  # fmt: skip
+            for n in range(start_b[b], start_b[b + 1]):
+                if not hit and z_b[n] == k:
+                    hit = _changes(i, k, a, b, tasks_b[n], bids_a, winners_a, stamps_a, bids_b,
+                                   winners_b, stamps_b, break_ties, table, no_winner,
+                                   sender_cls, receiver_cls, nobody_cls, other_cls, update,
+                                   reset)  # fmt: skip
+            if hit:
+                out[p] = True
+                found[k] = True
             continue
         na, end_a, nb, end_b = start_a[a], start_a[a + 1], start_b[b], start_b[b + 1]
         while na < end_a or nb < end_b:
@@ -73,7 +136,9 @@ def would_change_rows(receivers, senders, view, view_rows, message, message_rows
 
     Every row used is written as its entries that differ from one reference row
     (`edcbba.core.row_lists`), and a pair walks its two lists: at N_a = 1000 about 20
-    times fewer entries than the rows, read in order. The pairs are independent: at least
+    times fewer entries than the rows, read in order. A pair whose message has no stamp
+    later than the view's (where the message reached the view: its stamps were merged
+    in) decides only the few entries naming the sender. The pairs are independent: at least
     `edcbba.core.threads.THREADED_CELLS` pair-task cells are split into ranges over the
     cores.
     """
@@ -112,12 +177,19 @@ def _would_change_pairs(receivers, senders, view, view_rows, message, message_ro
         n_agents = int(senders.max(initial=-1)) + 1
     found = np.zeros(n_agents, dtype=np.bool_)
 
+    # The reference's tasks of each agent, by agent.
+    named = np.flatnonzero(ref_z >= 0)
+    ref_tasks = named[np.argsort(ref_z[named], kind="stable")]
+    ref_start = np.zeros(stamps_a.shape[1] + 1, dtype=np.int64)
+    np.cumsum(np.bincount(ref_z[named], minlength=stamps_a.shape[1]), out=ref_start[1:])
+
     def run(part):
         """The loop on pairs ``part`` (first, end)."""
-        _would_change(*part, receivers, senders, stamps_a, view_rows, stamps_b,
-                      message_rows, *lists_a, *lists_b, ref_z, ref_y, bids_a.shape[1],
-                      break_ties, _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER, UPDATE,
-                      RESET, out, found, skip)  # fmt: skip
+        _would_change(*part, receivers, senders, bids_a, winners_a, stamps_a, view_rows, bids_b,
+                      winners_b, stamps_b, message_rows, *lists_a, *lists_b, ref_z, ref_y,
+                      ref_start, ref_tasks, bids_a.shape[1], break_ties, _TABLE, NO_WINNER,
+                      SENDER, RECEIVER, NOBODY, OTHER, UPDATE, RESET, out, found,
+                      skip)  # fmt: skip
 
     count = threads.threads_for(receivers.size * bids_a.shape[1])
     cuts = np.linspace(0, receivers.size, count + 1).astype(np.int64).tolist()

@@ -8,6 +8,8 @@ timestamps, bundles and paths must be bit for bit equal.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -222,6 +224,34 @@ def test_deliveries_in_one_loop_equal_the_numpy_steps(
     assert moved.any() and any(causes_plain)
 
 
+@pytest.mark.parametrize("break_ties", [False, True])
+def test_with_no_newer_stamp_the_table_changes_only_entries_naming_the_sender(break_ties):
+    """Every case of Table 1 (and the tie-break) where no stamp the table reads is
+    newer in the message: an update, or a reset of a held entry, only where the
+    message's or the receiver's winner is the sender (what the stale loop relies on)."""
+    from edcbba.core.consensus import _TABLE, NOBODY, OTHER, RECEIVER, RESET, SENDER, UPDATE
+    from edcbba.core.consensus_kernel import _action
+
+    i, k, n_agents = 0, 1, 4  # receiver, sender, two others
+    changes = 0
+    for zk, zi in itertools.product(range(-1, n_agents), repeat=2):
+        for yk, yi in itertools.product([0.0, 10.0, 20.0], repeat=2):
+            for view in itertools.product([1.0, 2.0], repeat=n_agents):
+                stamps_i = np.array([view])
+                for drop in itertools.product([0.0, 1.0], repeat=n_agents):
+                    stamps_k = stamps_i - np.array([drop])
+                    # The receiver's and the sender's columns, any value at all.
+                    for own in ([0.0, 0.0], [9.0, 0.0], [0.0, 9.0], [9.0, 9.0]):
+                        stamps_k[0, [i, k]] = own
+                        action = _action(i, k, zk, zi, yk, yi, stamps_k, 0, stamps_i, 0,
+                                         break_ties, _TABLE, NO_WINNER, SENDER, RECEIVER,
+                                         NOBODY, OTHER, UPDATE)  # fmt: skip
+                        if action == UPDATE or (action == RESET and (zi != NO_WINNER or yi)):
+                            assert k in (zk, zi), (zk, zi, yk, yi, view, drop, own)
+                            changes += 1
+    assert changes > 0
+
+
 def _alike(rng, view, message, n_agents, n_tasks):
     """Every row made one base row but in a few entries, some of them -0.0 or NaN bids.
 
@@ -237,15 +267,18 @@ def _alike(rng, view, message, n_agents, n_tasks):
             bids[row, tasks] = rng.choice([0.0, -0.0, 10.0, 20.0, np.nan], 3)
 
 
+@pytest.mark.parametrize("older", [False, True])
 @pytest.mark.parametrize("alike", [False, True])
 @pytest.mark.parametrize("threads", [1, 3])
 @pytest.mark.parametrize("break_ties", [False, True])
 @pytest.mark.parametrize("seed", range(10))
-def test_would_change_rows_is_would_change(seed, break_ties, threads, alike, monkeypatch):
+def test_would_change_rows_is_would_change(seed, break_ties, threads, alike, older, monkeypatch):
     """The compiled test on stacked rows against `consensus.would_change` on gathered
     ones; few values, so that equal stamps (the tie-break's cases) are common. With
     ``threads`` 3 the pairs are split into 3 ranges, one thread each. ``alike``: the
-    rows share most entries (`_alike`)."""
+    rows share most entries (`_alike`). ``older``: the messages' stamps are no later
+    than any view's (the loop decides only the entries naming the sender), but for one
+    column in some rows, which is now and then the pair's receiver or sender."""
     from edcbba.core import threads as core_threads
     from edcbba.core.consensus import would_change
     from edcbba.core.evidence_kernel import senders_that_would_change, would_change_rows
@@ -263,6 +296,10 @@ def test_would_change_rows_is_would_change(seed, break_ties, threads, alike, mon
         message[1][row, rng.integers(n_tasks, size=2)] = rng.integers(-1, n_agents, 2)
     if alike:
         _alike(rng, view, message, n_agents, n_tasks)
+    if older:
+        message[2][:] = 0.0
+        later = rng.uniform(size=n_agents) < 0.3
+        message[2][later, rng.integers(n_agents, size=int(later.sum()))] = 5.0
     receivers = rng.integers(n_agents, size=n_pairs)
     senders = rng.integers(n_agents, size=n_pairs)
     view_rows = rng.integers(n_agents, size=n_pairs)
