@@ -53,11 +53,27 @@ def _changes(i, k, a, b, j, bids_a, winners_a, stamps_a, bids_b, winners_b, stam
 
 
 @numba.njit(cache=True, nogil=True)
+def _naming_changes(tasks, z, first, end, i, k, a, b, bids_a, winners_a, stamps_a, bids_b,
+                    winners_b, stamps_b, break_ties, table, no_winner, sender_cls, receiver_cls,
+                    nobody_cls, other_cls, update, reset):  # fmt: skip
+    """Would an entry naming the sender ``k`` change (`_changes`)?
+
+    Entries ``first`` to ``end`` of a list (``tasks``, their winners ``z``).
+    """
+    for n in range(first, end):
+        if z[n] == k and _changes(i, k, a, b, tasks[n], bids_a, winners_a, stamps_a, bids_b,
+                                  winners_b, stamps_b, break_ties, table, no_winner, sender_cls,
+                                  receiver_cls, nobody_cls, other_cls, update, reset):  # fmt: skip
+            return True
+    return False
+
+
+@numba.njit(cache=True, nogil=True)
 def _would_change(first, end, receivers, senders, bids_a, winners_a, stamps_a, rows_a, bids_b,
                   winners_b, stamps_b, rows_b, start_a, tasks_a, z_a, y_a, start_b, tasks_b,
-                  z_b, y_b, ref_z, ref_y, ref_start, ref_tasks, n_tasks, break_ties, table,
-                  no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update, reset,
-                  out, found, skip):  # fmt: skip
+                  z_b, y_b, ref_z, ref_y, ref_start, ref_tasks, ref_named, n_tasks, break_ties,
+                  table, no_winner, sender_cls, receiver_cls, nobody_cls, other_cls, update,
+                  reset, out, found, skip):  # fmt: skip
     """Pairs ``first`` to ``end``: each pair's two lists, walked together by task.
 
     A task in neither list holds the reference in both rows: the rows agree there, as
@@ -70,8 +86,8 @@ def _would_change(first, end, receivers, senders, bids_a, winners_a, stamps_a, r
     Table 1 can change only an entry that names the sender, in the message or in the
     view (`edcbba.core.consensus.table_action`: every other update or reset, and the
     tie-break, needs a newer stamp). Only those tasks are decided: the reference's of
-    the sender (``ref_tasks[ref_start[k]:ref_start[k + 1]]``) and the listed entries
-    that name it, each read from the rows.
+    the sender (``ref_tasks[ref_start[k]:ref_start[k + 1]]``, their winners
+    ``ref_named``) and the listed entries that name it, each read from the rows.
     """
     n_agents = stamps_a.shape[1]
     for p in range(first, end):
@@ -79,25 +95,13 @@ def _would_change(first, end, receivers, senders, bids_a, winners_a, stamps_a, r
         if skip and found[k]:
             continue
         if _no_newer(stamps_b, b, stamps_a, a, i, k, n_agents):
-            hit = False
-            for n in range(ref_start[k], ref_start[k + 1]):
-                hit = hit or _changes(i, k, a, b, ref_tasks[n], bids_a, winners_a, stamps_a,
-                                      bids_b, winners_b, stamps_b, break_ties, table,
-                                      no_winner, sender_cls, receiver_cls, nobody_cls,
-                                      other_cls, update, reset)  # fmt: skip
-            for n in range(start_a[a], start_a[a + 1]):
-                if not hit and z_a[n] == k:
-                    hit = _changes(i, k, a, b, tasks_a[n], bids_a, winners_a, stamps_a, bids_b,
-                                   winners_b, stamps_b, break_ties, table, no_winner,
-                                   sender_cls, receiver_cls, nobody_cls, other_cls, update,
-                                   reset)  # fmt: skip
-            for n in range(start_b[b], start_b[b + 1]):
-                if not hit and z_b[n] == k:
-                    hit = _changes(i, k, a, b, tasks_b[n], bids_a, winners_a, stamps_a, bids_b,
-                                   winners_b, stamps_b, break_ties, table, no_winner,
-                                   sender_cls, receiver_cls, nobody_cls, other_cls, update,
-                                   reset)  # fmt: skip
-            if hit:
+            args = (i, k, a, b, bids_a, winners_a, stamps_a, bids_b, winners_b, stamps_b,
+                    break_ties, table, no_winner, sender_cls, receiver_cls, nobody_cls,
+                    other_cls, update, reset)  # fmt: skip
+            if (_naming_changes(ref_tasks, ref_named, ref_start[k], ref_start[k + 1], *args)
+                    or _naming_changes(tasks_a, z_a, start_a[a], start_a[a + 1], *args)
+                    or _naming_changes(tasks_b, z_b, start_b[b], start_b[b + 1],
+                                       *args)):  # fmt: skip
                 out[p] = True
                 found[k] = True
             continue
@@ -187,9 +191,9 @@ def _would_change_pairs(receivers, senders, view, view_rows, message, message_ro
         """The loop on pairs ``part`` (first, end)."""
         _would_change(*part, receivers, senders, bids_a, winners_a, stamps_a, view_rows, bids_b,
                       winners_b, stamps_b, message_rows, *lists_a, *lists_b, ref_z, ref_y,
-                      ref_start, ref_tasks, bids_a.shape[1], break_ties, _TABLE, NO_WINNER,
-                      SENDER, RECEIVER, NOBODY, OTHER, UPDATE, RESET, out, found,
-                      skip)  # fmt: skip
+                      ref_start, ref_tasks, ref_z[ref_tasks], bids_a.shape[1], break_ties,
+                      _TABLE, NO_WINNER, SENDER, RECEIVER, NOBODY, OTHER, UPDATE, RESET, out,
+                      found, skip)  # fmt: skip
 
     count = threads.threads_for(receivers.size * bids_a.shape[1])
     cuts = np.linspace(0, receivers.size, count + 1).astype(np.int64).tolist()
